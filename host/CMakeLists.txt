@@ -1,0 +1,12 @@
+# host/: everything around the plugins and the SLAM core.
+#   core/     plugin discovery and loading, mission files, the enhancement chain
+#   metrics/  no-reference image quality metrics
+#   dataset/  sequence readers (TUM, EuRoC, image folder, video)
+#   sim/      the underwater sequence simulator
+#   eval/     trajectory evaluation (ATE, RPE)
+#   cli/      the `aie` command and its subcommands
+foreach(d metrics core dataset sim eval cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()

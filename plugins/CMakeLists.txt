@@ -1,0 +1,5 @@
+foreach(p clahe_sub dcp_uti aquavisnet fusion)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${p}/CMakeLists.txt)
+    add_subdirectory(${p})
+  endif()
+endforeach()

@@ -1,0 +1,105 @@
+// Behaviour of the metrics on synthetic images whose answer is known.
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "aie/metrics/metrics.hpp"
+
+namespace m = aie::metrics;
+
+namespace {
+cv::Mat noisy_bgr(int w, int h, uint64_t seed) {
+  cv::Mat img(h, w, CV_8UC3);
+  cv::RNG rng(seed);
+  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+  return img;
+}
+}  // namespace
+
+TEST(Brightness, MidGrayIsTwoAndScalesLinearly) {
+  EXPECT_NEAR(m::average_brightness(cv::Mat(20, 20, CV_8UC3, cv::Scalar(127.5, 127.5, 127.5))),
+              2.0 * 128 / 127.5, 1e-9);
+  EXPECT_DOUBLE_EQ(m::average_brightness(cv::Mat(20, 20, CV_8UC1, cv::Scalar(51))), 0.8);
+  EXPECT_DOUBLE_EQ(m::average_brightness(cv::Mat(20, 20, CV_8UC3, cv::Scalar(0, 0, 0))), 0.0);
+  EXPECT_DOUBLE_EQ(m::average_brightness(cv::Mat(20, 20, CV_8UC3, cv::Scalar(255, 255, 255))), 4.0);
+  // Luma weights: pure green is brighter than pure blue.
+  const double g = m::average_brightness(cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 255, 0)));
+  const double b = m::average_brightness(cv::Mat(4, 4, CV_8UC3, cv::Scalar(255, 0, 0)));
+  EXPECT_NEAR(g, 4.0 * 0.587, 1e-9);
+  EXPECT_NEAR(b, 4.0 * 0.114, 1e-9);
+}
+
+TEST(Validation, RefusesEmptyWrongTypeAndTooSmall) {
+  const cv::Mat empty;
+  EXPECT_THROW(m::average_brightness(empty), std::invalid_argument);
+  EXPECT_THROW(m::uiqm(empty), std::invalid_argument);
+  EXPECT_THROW(m::uciqe(empty), std::invalid_argument);
+  EXPECT_THROW(m::uism(cv::Mat(32, 32, CV_8UC1, cv::Scalar(3))), std::invalid_argument);
+  EXPECT_THROW(m::uiqm(cv::Mat(32, 32, CV_16UC3, cv::Scalar(3))), std::invalid_argument);
+  EXPECT_THROW(m::uciqe(cv::Mat(32, 32, CV_8UC4, cv::Scalar(3))), std::invalid_argument);
+  EXPECT_THROW(m::average_brightness(cv::Mat(32, 32, CV_32FC3, cv::Scalar(3))), std::invalid_argument);
+  EXPECT_THROW(m::uiqm(cv::Mat(9, 64, CV_8UC3, cv::Scalar(3))), std::invalid_argument);  // < one 10x10 block
+  EXPECT_THROW(m::uciqe(cv::Mat(1, 1, CV_8UC3, cv::Scalar(3))), std::invalid_argument);
+  m::UiqmOptions bad;
+  bad.block_size = 1;
+  EXPECT_THROW(m::uiqm(noisy_bgr(32, 32, 1), bad), std::invalid_argument);
+  try {
+    m::uiqm(cv::Mat(4, 4, CV_8UC3));
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("4x4"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Uiqm, FlatFramesAreFiniteAndZeroContrast) {
+  for (double v : {0.0, 255.0, 90.0}) {
+    const cv::Mat flat(48, 64, CV_8UC3, cv::Scalar(v, v, v));
+    const auto q = m::uiqm(flat);
+    EXPECT_TRUE(std::isfinite(q.uiqm));
+    EXPECT_DOUBLE_EQ(q.uism, 0.0);
+    EXPECT_DOUBLE_EQ(q.uiconm, 0.0);
+    EXPECT_NEAR(q.uicm, 0.0, 1e-12);  // gray: RG = YB = 0
+    EXPECT_TRUE(std::isfinite(m::uciqe(flat)));
+    const auto all = m::measure(flat);
+    EXPECT_TRUE(std::isfinite(all.uciqe) && std::isfinite(all.brightness));
+  }
+}
+
+TEST(Uiqm, SharperAndMoreContrastedScoresHigher) {
+  cv::Mat img = noisy_bgr(160, 120, 7);
+  cv::Mat blurred;
+  cv::GaussianBlur(img, blurred, cv::Size(0, 0), 3.0);
+  EXPECT_GT(m::uism(img), m::uism(blurred));
+  // logAMEE rewards local Michelson contrast up to 1/e: +-20 around 100
+  // (ratio ~0.2) beats +-5 (ratio ~0.05).
+  cv::Mat moderate, low;
+  img.convertTo(moderate, -1, 40.0 / 255, 80);
+  img.convertTo(low, -1, 10.0 / 255, 95);
+  EXPECT_GT(m::uiconm(moderate), 1.5 * m::uiconm(low));
+  EXPECT_GT(m::uiqm(moderate).uiqm, m::uiqm(low).uiqm);
+}
+
+TEST(Uicm, ColourfulScoresHigherThanGray) {
+  cv::Mat colour = noisy_bgr(64, 64, 3);
+  cv::Mat gray, gray3;
+  cv::cvtColor(colour, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(gray, gray3, cv::COLOR_GRAY2BGR);
+  EXPECT_GT(m::uicm(colour), m::uicm(gray3) + 1.0);
+}
+
+TEST(Options, PaperConventionDiffersOnlyWhereDocumented) {
+  const cv::Mat img = noisy_bgr(80, 80, 11);
+  m::UiqmOptions paper;
+  paper.convention = m::Convention::kPaper;
+  // UISM: only lambda_b changes (0.144 -> 0.114), so the paper value is smaller.
+  EXPECT_LT(m::uism(img, paper), m::uism(img));
+  EXPECT_DOUBLE_EQ(m::uiconm(img, paper), m::uiconm(img));
+  m::UciqeOptions abs_contrast;
+  abs_contrast.convention = m::Convention::kPaper;
+  // A narrow-range image: compatible con_l is relative to the image's range, so larger.
+  cv::Mat narrow;
+  img.convertTo(narrow, -1, 0.3, 80);
+  EXPECT_GT(m::uciqe(narrow), m::uciqe(narrow, abs_contrast));
+}

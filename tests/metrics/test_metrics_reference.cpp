@@ -1,0 +1,76 @@
+// Pins UIQM (FUnIE-GAN convention, with its parts) and UCIQE (JOU-UIP) on the
+// 83 real images of ../shared/data/reference/metrics_reference_values.csv.
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "aie/metrics/metrics.hpp"
+
+namespace {
+
+struct Reference {
+  std::string file;
+  double uicm, uism, uiconm, uiqm, uciqe;
+};
+
+std::vector<Reference> load_references(const std::string& csv_path) {
+  std::vector<Reference> out;
+  std::ifstream in(csv_path);
+  std::string line;
+  std::getline(in, line);  // header: set,file,H,W,xuelei_uiqm,xuelei_uciqe,funie_*,jou_uciqe
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() != 11) continue;
+    out.push_back({f[1], std::stod(f[6]), std::stod(f[7]), std::stod(f[8]), std::stod(f[9]),
+                   std::stod(f[10])});
+  }
+  return out;
+}
+
+// Relative difference, with an absolute floor for values near zero (UIConM
+// and UICM can be ~0.005, where 1% is below the reference's printed digits).
+double rel_diff(double got, double want, double floor) {
+  return std::fabs(got - want) / std::max(std::fabs(want), floor);
+}
+
+}  // namespace
+
+TEST(MetricsReference, MatchesFunieUiqmAndJouUciqeWithinOnePercent) {
+  const std::string root = AIE_SHARED_DATA_DIR;
+  const std::string csv = root + "/reference/metrics_reference_values.csv";
+  if (!std::ifstream(csv).good()) GTEST_SKIP() << "shared data not found: " << csv;
+  const auto refs = load_references(csv);
+  ASSERT_EQ(refs.size(), 83u) << "unexpected row count in " << csv;
+  int checked = 0;
+  double worst[5] = {0, 0, 0, 0, 0};
+  for (const auto& r : refs) {
+    const std::string path = root + "/reference/../" + r.file;
+    const cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty()) << "cannot read " << path;
+    const auto q = aie::metrics::uiqm(img);
+    const double u = aie::metrics::uciqe(img);
+    const double d[5] = {rel_diff(q.uicm, r.uicm, 1.0), rel_diff(q.uism, r.uism, 0.1),
+                         rel_diff(q.uiconm, r.uiconm, 0.1), rel_diff(q.uiqm, r.uiqm, 0.1),
+                         rel_diff(u, r.uciqe, 0.1)};
+    for (int i = 0; i < 5; ++i) worst[i] = std::max(worst[i], d[i]);
+    EXPECT_LT(d[0], 0.01) << r.file << " uicm " << q.uicm << " vs " << r.uicm;
+    EXPECT_LT(d[1], 0.01) << r.file << " uism " << q.uism << " vs " << r.uism;
+    EXPECT_LT(d[2], 0.01) << r.file << " uiconm " << q.uiconm << " vs " << r.uiconm;
+    EXPECT_LT(d[3], 0.01) << r.file << " uiqm " << q.uiqm << " vs " << r.uiqm;
+    EXPECT_LT(d[4], 0.01) << r.file << " uciqe " << u << " vs " << r.uciqe;
+    ++checked;
+  }
+  std::cout << "checked " << checked << " images; worst relative difference uicm " << worst[0]
+            << ", uism " << worst[1] << ", uiconm " << worst[2] << ", uiqm " << worst[3]
+            << ", uciqe " << worst[4] << "\n";
+}

@@ -18,7 +18,9 @@ namespace aie::sdk {
 // AIE_ERR_INVALID_ARGUMENT at the C boundary.
 struct ParamError : std::invalid_argument {
   enum class Kind { Unknown, Type, Range } kind;
-  ParamError(Kind k, const std::string& what) : std::invalid_argument(what), kind(k) {}
+  std::string param;  // the offending parameter, when there is one
+  ParamError(Kind k, const std::string& what, std::string name = "")
+      : std::invalid_argument(what), kind(k), param(std::move(name)) {}
 };
 
 inline const char* type_name(aie::v1::ParamType t) {
@@ -77,6 +79,14 @@ inline aie::v1::ParamSpec text_param(const std::string& name, const std::string&
   for (const auto& c : choices) s.add_choices(c);
   s.set_description(description);
   return s;
+}
+
+// Mission and plan messages keep parameters as a flat repeated Param.
+template <class Repeated>
+aie::v1::ParamSet to_param_set(const Repeated& params) {
+  aie::v1::ParamSet out;
+  for (const auto& p : params) *out.add_params() = p;
+  return out;
 }
 
 inline std::string value_to_string(const aie::v1::Param& p) {
@@ -138,9 +148,15 @@ class Params {
         for (const auto& kv : specs_) known += (known.empty() ? "" : ", ") + kv.first;
         throw ParamError(ParamError::Kind::Unknown,
                          who + "unknown parameter '" + p.name() + "' (known: " +
-                             (known.empty() ? "none" : known) + ")");
+                             (known.empty() ? "none" : known) + ")",
+                         p.name());
       }
-      values_[p.name()] = check(it->second, p, who);
+      try {
+        values_[p.name()] = check(it->second, p, who);
+      } catch (ParamError& e) {
+        e.param = p.name();
+        throw;
+      }
     }
   }
 

@@ -4,3 +4,25 @@ foreach(d camera)
     add_subdirectory(${d})
   endif()
 endforeach()
+
+# aie_slam: ORB features, two-view initialisation, tracking, local mapping and
+# bundle adjustment (Ceres). Needs the camera model.
+if(TARGET aie_camera)
+  add_library(aie_slam
+    src/data/camera_geometry.cpp
+    src/data/frame.cpp
+    src/data/keyframe.cpp
+    src/data/map.cpp
+    src/feature/orb_extractor.cpp
+    src/feature/orb_matcher.cpp
+    src/geometry/two_view.cpp
+    src/optimize/bundle_adjustment.cpp
+    src/module/initializer.cpp
+    src/module/tracking.cpp
+    src/module/local_mapping.cpp
+    src/system.cpp)
+  target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(aie_slam
+    PUBLIC aie_camera Eigen3::Eigen opencv_core
+    PRIVATE Ceres::ceres opencv_imgproc opencv_features2d Threads::Threads)
+endif()

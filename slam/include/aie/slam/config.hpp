@@ -1,0 +1,32 @@
+// Tuning knobs of the SLAM core. Defaults follow ORB-SLAM3's monocular settings.
+#pragma once
+
+#include <cstdint>
+
+namespace aie::slam {
+
+struct Config {
+  // ORB extraction
+  int features = 1000;
+  int levels = 8;
+  double scale_factor = 1.2;
+  int ini_fast = 20;  // FAST threshold tried first in every cell
+  int min_fast = 7;   // fallback threshold for cells where ini_fast finds nothing
+  // Initialisation
+  int init_min_features = 100;     // a frame needs this many keypoints to start
+  int init_min_matches = 100;      // matches between the two frames
+  int init_ransac_iterations = 200;
+  double init_min_parallax_deg = 1.0;
+  int init_min_triangulated = 50;
+  double init_max_window_s = 1.0;  // the first frame is replaced after this much time
+  // Tracking
+  int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure
+  int max_frames_between_keyframes = 0;  // 0: use the camera fps
+  // Local mapping
+  bool threaded = true;       // local mapping in its own thread
+  bool deterministic = false; // forces synchronous local mapping and a fixed seed
+  uint64_t seed = 0;
+  int local_ba_iterations = 10;
+};
+
+}  // namespace aie::slam

@@ -1,0 +1,71 @@
+// A map owns its keyframes and points; erasing them from the map frees them
+// once no frame refers to them. The atlas holds every map of a session (part 2
+// of the SLAM issue adds relocalisation, loop closing and merging on top).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "aie/slam/data/keyframe.hpp"
+
+namespace aie::slam {
+
+class Map {
+ public:
+  explicit Map(uint64_t id) : id(id) {}
+  const uint64_t id;
+  // Guards every keyframe and map point of this map (coarse lock: tracking
+  // holds it for a frame, local mapping for each of its steps).
+  mutable std::mutex mutex;
+
+  void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe);
+  void add_point(const std::shared_ptr<MapPoint>& point);
+  // Marks the point bad and removes it from every keyframe and from the map.
+  void erase_point(MapPoint* point);
+  // Marks the keyframe bad, removes its observations (points left with fewer than
+  // two are erased), its covisibility edges, re-parents its children and drops it.
+  void erase_keyframe(KeyFrame* keyframe);
+  // Removes one observation; the point is erased when fewer than two remain.
+  void erase_observation(KeyFrame* keyframe, int index);
+  // Puts `keep` in every slot of `drop` and erases `drop`.
+  void replace_point(MapPoint* drop, const std::shared_ptr<MapPoint>& keep);
+
+  // Drops everything (a failed initialisation).
+  void clear();
+
+  const std::map<uint64_t, std::shared_ptr<KeyFrame>>& keyframes() const { return keyframes_; }
+  const std::map<uint64_t, std::shared_ptr<MapPoint>>& points() const { return points_; }
+  std::shared_ptr<KeyFrame> keyframe(uint64_t id) const;
+  std::shared_ptr<MapPoint> point(uint64_t id) const;
+  uint64_t origin_keyframe_id = 0;
+  int keyframes_culled = 0;
+  int points_culled = 0;
+
+ private:
+  std::map<uint64_t, std::shared_ptr<KeyFrame>> keyframes_;
+  std::map<uint64_t, std::shared_ptr<MapPoint>> points_;
+};
+
+class Atlas {
+ public:
+  // Starts a new map and makes it the active one.
+  std::shared_ptr<Map> create_map();
+  std::shared_ptr<Map> active_map() const { return active_; }
+  const std::vector<std::shared_ptr<Map>>& maps() const { return maps_; }
+  // Ids are per session (not global) so that two systems in one process are
+  // each deterministic.
+  uint64_t next_keyframe_id() { return next_keyframe_id_++; }
+  uint64_t next_point_id() { return next_point_id_++; }
+
+ private:
+  std::vector<std::shared_ptr<Map>> maps_;
+  std::shared_ptr<Map> active_;
+  uint64_t next_map_id_ = 0;
+  std::atomic<uint64_t> next_keyframe_id_{0}, next_point_id_{0};  // tracking and local mapping both create
+};
+
+}  // namespace aie::slam

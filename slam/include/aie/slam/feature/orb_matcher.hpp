@@ -1,0 +1,53 @@
+// Descriptor matching: window search for initialisation, projection searches
+// for tracking, epipolar search for triangulation and map point fusion.
+// Callers hold the map mutex for every function that touches map points.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace aie::slam {
+
+struct Frame;
+class KeyFrame;
+class MapPoint;
+class Map;
+
+int descriptor_distance(const cv::Mat& a, const cv::Mat& b);  // Hamming, 256 bits
+
+constexpr int kMatchThresholdLow = 50;
+constexpr int kMatchThresholdHigh = 100;
+
+// Level-0 keypoints of f1 matched to f2 within `window` px of their previous
+// matched position (prev_matched, updated). Returns matches12[i1] = i2 or -1.
+int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eigen::Vector2d>& prev_matched,
+                              std::vector<int>& matches12, double window, double ratio = 0.9, bool check_orientation = true);
+
+// Projects the last frame's inlier points with current.T_cw and matches them.
+int search_by_projection(Frame& current, const Frame& last, double radius_px, bool check_orientation = true);
+
+// Projects local map points (not yet matched in `current`) into it. Points
+// predicted in view get visible++ by the caller. radius scaled by the level.
+int search_by_projection(Frame& current, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px,
+                         double ratio = 0.8);
+
+// Brute-force descriptor matching of a keyframe's points against a frame, with
+// a ratio test and orientation check (stands in for bag-of-words matching).
+int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio = 0.7);
+
+// Unmatched features of kf1 and kf2 consistent with the fundamental matrix
+// F12 (x1^T F12 x2 = 0). Returns pairs (i1, i2).
+std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf2,
+                                                          const Eigen::Matrix3d& F12, bool check_orientation = true);
+
+// Projects points into kf: merges with the point already there or adds an
+// observation. Returns the number fused.
+int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px = 3.0);
+
+// Keeps the matches in the three most populated rotation bins (30 bins).
+// angle_diffs[i] < 0 marks an absent match; returns the indices to drop.
+std::vector<int> rotation_consistency_outliers(const std::vector<float>& angle_diffs);
+
+}  // namespace aie::slam

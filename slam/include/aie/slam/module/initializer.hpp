@@ -1,0 +1,41 @@
+// Monocular initialisation: keeps a reference frame, matches later frames to
+// it and tries the two-view reconstruction.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "aie/slam/config.hpp"
+#include "aie/slam/data/frame.hpp"
+#include "aie/slam/geometry/two_view.hpp"
+
+namespace aie::slam {
+
+class MonocularInitializer {
+ public:
+  explicit MonocularInitializer(const Config& config) : config_(config) {}
+  bool has_reference() const { return has_reference_; }
+  const Frame& reference() const { return reference_; }
+  Frame& reference() { return reference_; }
+  void set_reference(const Frame& frame);
+  void reset() { has_reference_ = false; }
+
+  struct Attempt {
+    bool ok = false;
+    InitFailure failure = InitFailure::TooFewMatches;
+    std::vector<int> matches12;  // reference keypoint -> current keypoint, -1 none
+    TwoViewResult geometry;      // points indexed by reference keypoint
+    int matches = 0;
+  };
+  // Matches `current` to the reference and tries to reconstruct.
+  Attempt try_initialize(const Frame& current, uint64_t seed);
+
+ private:
+  Config config_;
+  bool has_reference_ = false;
+  Frame reference_;
+  std::vector<Eigen::Vector2d> prev_matched_;
+};
+
+}  // namespace aie::slam

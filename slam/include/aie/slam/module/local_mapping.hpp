@@ -1,0 +1,75 @@
+// Local mapping: new points by triangulation with covisible keyframes,
+// duplicate fusion, local BA and culling of weak points and redundant
+// keyframes. Runs in its own thread fed by a condition-variable queue, or
+// synchronously (deterministic mode) through process_pending().
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "aie/slam/config.hpp"
+
+namespace aie::slam {
+
+class KeyFrame;
+class MapPoint;
+class Map;
+class Atlas;
+
+// A keyframe is redundant when `ratio` of its points (seen by more than
+// `min_other_observers` keyframes) are seen by at least that many other keyframes at the same or
+// a finer scale. Caller holds the map mutex.
+bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = 3, double ratio = 0.9);
+
+class LocalMapping {
+ public:
+  LocalMapping(const Config& config, Atlas& atlas);
+  ~LocalMapping();  // stop()
+
+  void start_thread();  // no-op in synchronous mode
+  // Queues a keyframe (already in `map`, observations registered).
+  void insert(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe);
+  // Synchronous mode: processes everything queued, in order.
+  void process_pending();
+  // True when nothing is queued or being processed.
+  bool idle() const;
+  size_t queued() const;
+  // Processes what is queued, then joins the thread. Idempotent.
+  void stop();
+
+  int keyframes_processed() const { return processed_.load(); }
+
+ private:
+  struct Job {
+    std::shared_ptr<Map> map;
+    std::shared_ptr<KeyFrame> keyframe;
+  };
+  void run();
+  void process(const Job& job);
+  void cull_recent_points(Map& map, const KeyFrame& keyframe);
+  void create_new_points(Map& map, KeyFrame& keyframe);
+  void fuse_with_neighbours(Map& map, KeyFrame& keyframe);
+  void local_bundle_adjustment(Map& map, KeyFrame& keyframe);
+  void cull_keyframes(Map& map, KeyFrame& keyframe);
+
+  Config config_;
+  Atlas& atlas_;
+  bool threaded_;
+  mutable std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<Job> queue_;
+  bool stop_requested_ = false;
+  std::atomic<bool> busy_{false};
+  std::atomic<int> processed_{0};
+  std::thread thread_;
+  std::shared_ptr<Map> recent_map_;                   // the map recent_points_ belong to
+  std::list<std::shared_ptr<MapPoint>> recent_points_;  // created lately, still on probation
+  uint64_t ba_mark_ = 0;
+};
+
+}  // namespace aie::slam

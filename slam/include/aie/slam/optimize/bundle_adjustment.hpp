@@ -1,0 +1,71 @@
+// Every optimisation of the core, in Ceres: pose-only optimisation of a frame,
+// local bundle adjustment around a keyframe and the full BA after initialisation.
+// Poses are world->camera, parametrised as angle-axis + translation.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace aie::slam {
+
+struct Frame;
+class KeyFrame;
+class MapPoint;
+class Map;
+
+constexpr double kChi2Mono = 5.991;  // 95% of chi-square with 2 dof
+
+// Optimises frame.T_cw against its matched map points (4 rounds, Huber loss,
+// outliers re-classified each round). Sets frame.outlier. Returns inliers.
+// Caller holds the map mutex.
+int optimize_pose(Frame& frame);
+
+// A bundle adjustment problem copied out of the map so that it can be solved
+// without holding the map mutex, then written back.
+class BundleAdjuster {
+ public:
+  // Local BA around `keyframe`: it and its covisible keyframes are optimised,
+  // keyframes that also see the local points are fixed. Caller holds the lock.
+  void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark);
+  // Every keyframe and point of the map; the origin keyframe is fixed.
+  void collect_global(const Map& map);
+  // Two passes: `first_iterations` with Huber, outliers dropped, then
+  // `second_iterations` without. No lock needed.
+  void solve(int first_iterations, int second_iterations);
+  // Writes poses and points back (skipping culled ones) and erases the
+  // observations that stayed outliers. Caller holds the lock. Returns the
+  // number of observations erased.
+  int apply(Map& map);
+
+  size_t keyframe_count() const { return poses_.size(); }
+  size_t point_count() const { return points_.size(); }
+  size_t observation_count() const { return observations_.size(); }
+
+ private:
+  struct PoseBlock {
+    std::shared_ptr<KeyFrame> keyframe;
+    double params[6];
+    bool fixed;
+  };
+  struct PointBlock {
+    std::shared_ptr<MapPoint> point;
+    double params[3];
+  };
+  struct Observation {
+    int pose, point, keypoint;
+    double u, v, sqrt_info;
+    bool outlier = false;
+  };
+  std::vector<PoseBlock> poses_;
+  std::vector<PointBlock> points_;
+  std::vector<Observation> observations_;
+  double fx_ = 0, fy_ = 0, cx_ = 0, cy_ = 0;
+};
+
+// Pose <-> angle-axis + translation.
+void pose_to_params(const Eigen::Isometry3d& T, double* params);
+Eigen::Isometry3d params_to_pose(const double* params);
+
+}  // namespace aie::slam

@@ -1,0 +1,68 @@
+// The monocular SLAM system: ORB features, two-view initialisation, tracking
+// against the local map and local mapping with bundle adjustment in Ceres.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "aie/camera/pinhole_camera.hpp"
+#include "aie/slam/config.hpp"
+#include "aie/slam/types.hpp"
+
+namespace aie::slam {
+
+struct TrackResult {
+  TrackingState state = TrackingState::NotInitialized;
+  bool has_pose = false;
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+  int features = 0;  // keypoints extracted
+  int inliers = 0;   // map points matched and kept by the pose optimisation
+  bool new_keyframe = false;
+  bool initialized_now = false;  // this frame completed an initialisation
+};
+
+struct Stats {
+  int frames = 0;
+  int frames_tracked = 0;  // frames with state Ok
+  int frames_lost = 0;
+  int frames_not_initialized = 0;
+  int keyframes = 0;   // alive keyframes over all maps
+  int map_points = 0;  // alive map points over all maps
+  int maps = 0;        // maps created (a new one after every loss)
+  int keyframes_culled = 0;
+  int map_points_culled = 0;
+  double init_time_s = -1;  // dataset time from the first frame to the first initialisation; -1: never
+  double tracking_duration_s = 0;  // dataset time spent in state Ok
+  std::map<std::string, int> init_failures;  // by reason (to_string(InitFailure))
+};
+
+class System {
+ public:
+  // Throws std::invalid_argument for a camera or configuration that cannot work.
+  System(const aie::camera::PinholeCamera& camera, const Config& config);
+  ~System();  // stops local mapping and joins its thread
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
+
+  // image: 8-bit gray or BGR (BGR is converted). Timestamps must increase.
+  TrackResult track(const cv::Mat& image, double timestamp);
+  // Finishes the queued keyframes and joins the local-mapping thread. Idempotent.
+  void shutdown();
+
+  // Every tracked frame, camera-to-world, expressed through its reference keyframe
+  // so that it follows the final map (ORB-SLAM style).
+  std::vector<StampedPose> trajectory() const;
+  std::vector<StampedPose> keyframe_trajectory() const;
+  std::vector<Eigen::Vector3d> map_points() const;
+  Stats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace aie::slam

@@ -1,0 +1,271 @@
+#include "aie/slam/module/local_mapping.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aie/slam/data/map.hpp"
+#include "aie/slam/feature/orb_matcher.hpp"
+#include "aie/slam/geometry/two_view.hpp"
+#include "aie/slam/optimize/bundle_adjustment.hpp"
+
+namespace aie::slam {
+
+bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers, double ratio) {
+  int considered = 0, redundant = 0;
+  const Features& f = *keyframe.features;
+  for (size_t i = 0; i < keyframe.map_points.size(); ++i) {
+    const auto& mp = keyframe.map_points[i];
+    if (!mp || mp->bad) continue;
+    if (static_cast<int>(mp->observations.size()) <= min_other_observers) {
+      ++considered;  // a point few keyframes see makes this keyframe useful
+      continue;
+    }
+    ++considered;
+    const int level = f.keypoints[i].octave;
+    int others = 0;
+    for (const auto& [kid, obs] : mp->observations) {
+      if (kid == keyframe.id || obs.first->bad) continue;
+      if (obs.first->features->keypoints[obs.second].octave <= level + 1) ++others;
+      if (others >= min_other_observers) break;
+    }
+    if (others >= min_other_observers) ++redundant;
+  }
+  return considered > 0 && redundant > ratio * considered;
+}
+
+LocalMapping::LocalMapping(const Config& config, Atlas& atlas)
+    : config_(config), atlas_(atlas), threaded_(config.threaded && !config.deterministic) {}
+
+LocalMapping::~LocalMapping() { stop(); }
+
+void LocalMapping::start_thread() {
+  if (!threaded_ || thread_.joinable()) return;
+  thread_ = std::thread([this] { run(); });
+}
+
+void LocalMapping::insert(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe) {
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    queue_.push_back({map, keyframe});
+  }
+  queue_cv_.notify_one();
+}
+
+bool LocalMapping::idle() const {
+  std::lock_guard<std::mutex> lock(queue_mutex_);
+  return queue_.empty() && !busy_.load();
+}
+
+size_t LocalMapping::queued() const {
+  std::lock_guard<std::mutex> lock(queue_mutex_);
+  return queue_.size();
+}
+
+void LocalMapping::process_pending() {
+  for (;;) {
+    Job job;
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      if (queue_.empty()) return;
+      job = queue_.front();
+      queue_.pop_front();
+      busy_ = true;
+    }
+    process(job);
+    busy_ = false;
+  }
+}
+
+void LocalMapping::run() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock<std::mutex> lock(queue_mutex_);
+      queue_cv_.wait(lock, [this] { return !queue_.empty() || stop_requested_; });
+      if (queue_.empty()) return;  // stop requested and everything done
+      job = queue_.front();
+      queue_.pop_front();
+      busy_ = true;
+    }
+    process(job);
+    busy_ = false;
+  }
+}
+
+void LocalMapping::stop() {
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    stop_requested_ = true;
+  }
+  queue_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  process_pending();  // synchronous mode, or anything queued after the thread left
+}
+
+void LocalMapping::process(const Job& job) {
+  Map& map = *job.map;
+  KeyFrame& kf = *job.keyframe;
+  {
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (kf.bad) return;
+    if (recent_map_ != job.map) {
+      recent_points_.clear();
+      recent_map_ = job.map;
+    }
+    cull_recent_points(map, kf);
+  }
+  create_new_points(map, kf);
+  const bool more_waiting = threaded_ && queued() > 0;
+  if (!more_waiting) {
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (!kf.bad) fuse_with_neighbours(map, kf);
+  }
+  if (!(threaded_ && queued() > 0)) {
+    local_bundle_adjustment(map, kf);
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (!kf.bad) cull_keyframes(map, kf);
+  }
+  ++processed_;
+}
+
+void LocalMapping::cull_recent_points(Map& map, const KeyFrame& keyframe) {
+  for (auto it = recent_points_.begin(); it != recent_points_.end();) {
+    MapPoint& p = **it;
+    const uint64_t age = keyframe.id - p.first_keyframe_id;
+    if (p.bad) {
+      it = recent_points_.erase(it);
+    } else if (p.found_ratio() < 0.25) {
+      map.erase_point(&p);
+      it = recent_points_.erase(it);
+    } else if (age >= 2 && p.observations.size() <= 2) {
+      map.erase_point(&p);
+      it = recent_points_.erase(it);
+    } else if (age >= 3) {
+      it = recent_points_.erase(it);  // survived probation
+    } else {
+      ++it;
+    }
+  }
+}
+
+void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
+  std::vector<KeyFrame*> neighbours;
+  {
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (kf.bad) return;
+    neighbours = kf.best_covisibles(20);
+  }
+  const CameraGeometry& cam = *kf.camera;
+  const ScalePyramid& pyr = *kf.pyramid;
+  const Eigen::Matrix3d K_inv = cam.K.inverse();
+  const double ratio_factor = 1.5 * pyr.scale_factor;
+  for (KeyFrame* nb : neighbours) {
+    // One neighbour per lock so tracking can run in between.
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (kf.bad || nb->bad) continue;
+    const Eigen::Isometry3d T1 = kf.T_cw, T2 = nb->T_cw;
+    const Eigen::Vector3d C1 = kf.camera_center(), C2 = nb->camera_center();
+    const double baseline = (C2 - C1).norm();
+    const double depth2 = nb->median_depth();
+    if (depth2 <= 0 || baseline / depth2 < 0.01) continue;
+    const Eigen::Isometry3d T12 = T1 * T2.inverse();
+    const Eigen::Vector3d t = T12.translation();
+    Eigen::Matrix3d tx;
+    tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+    const Eigen::Matrix3d F12 = K_inv.transpose() * tx * T12.rotation() * K_inv;
+    const auto pairs = search_for_triangulation(kf, *nb, F12);
+    Eigen::Matrix<double, 3, 4> P1, P2;
+    P1 = cam.K * T1.matrix().topRows<3>();
+    P2 = cam.K * T2.matrix().topRows<3>();
+    const Features& f1 = *kf.features;
+    const Features& f2 = *nb->features;
+    for (const auto& [i1, i2] : pairs) {
+      const Eigen::Vector2d& x1 = f1.undistorted[i1];
+      const Eigen::Vector2d& x2 = f2.undistorted[i2];
+      const Eigen::Vector3d ray1 = T1.rotation().transpose() * cam.unproject_normalized(x1);
+      const Eigen::Vector3d ray2 = T2.rotation().transpose() * cam.unproject_normalized(x2);
+      const double cos_rays = ray1.dot(ray2) / (ray1.norm() * ray2.norm());
+      if (!(cos_rays > 0 && cos_rays < 0.9998)) continue;
+      const auto X = triangulate(P1, P2, x1, x2);
+      if (!X) continue;
+      const Eigen::Vector3d p1 = T1 * *X, p2 = T2 * *X;
+      if (p1.z() <= 0 || p2.z() <= 0) continue;
+      const int l1 = f1.keypoints[i1].octave, l2 = f2.keypoints[i2].octave;
+      if ((cam.project(p1) - x1).squaredNorm() > kChi2Mono * pyr.sigma2[l1]) continue;
+      if ((cam.project(p2) - x2).squaredNorm() > kChi2Mono * pyr.sigma2[l2]) continue;
+      const double d1 = (*X - C1).norm(), d2 = (*X - C2).norm();
+      if (d1 <= 0 || d2 <= 0) continue;
+      const double ratio_dist = d2 / d1, ratio_octave = pyr.scale[l1] / pyr.scale[l2];
+      if (ratio_dist * ratio_factor < ratio_octave || ratio_dist > ratio_octave * ratio_factor) continue;
+      auto mp = std::make_shared<MapPoint>(atlas_.next_point_id(), map.id, *X, &kf);
+      kf.map_points[i1] = mp;
+      nb->map_points[i2] = mp;
+      mp->add_observation(&kf, i1);
+      mp->add_observation(nb, i2);
+      mp->compute_distinctive_descriptor();
+      mp->update_normal_and_depth();
+      map.add_point(mp);
+      recent_points_.push_back(mp);
+    }
+  }
+  std::lock_guard<std::mutex> lock(map.mutex);
+  if (!kf.bad) kf.update_connections();
+}
+
+void LocalMapping::fuse_with_neighbours(Map& map, KeyFrame& kf) {
+  std::vector<KeyFrame*> targets;
+  kf.marked_for_fuse = kf.id;
+  for (KeyFrame* nb : kf.best_covisibles(20)) {
+    if (nb->marked_for_fuse == kf.id) continue;
+    nb->marked_for_fuse = kf.id;
+    targets.push_back(nb);
+    for (KeyFrame* second : nb->best_covisibles(5)) {
+      if (second->marked_for_fuse == kf.id) continue;
+      second->marked_for_fuse = kf.id;
+      targets.push_back(second);
+    }
+  }
+  // This keyframe's points into the neighbours...
+  for (KeyFrame* target : targets) {
+    std::vector<std::shared_ptr<MapPoint>> points;
+    for (const auto& mp : kf.map_points)
+      if (mp && !mp->bad) points.push_back(mp);
+    fuse(map, *target, points);
+  }
+  // ...and the neighbours' points into this keyframe.
+  std::vector<std::shared_ptr<MapPoint>> candidates;
+  for (KeyFrame* target : targets)
+    for (const auto& mp : target->map_points) {
+      if (!mp || mp->bad || mp->marked_for_fuse == kf.id) continue;
+      mp->marked_for_fuse = kf.id;
+      candidates.push_back(mp);
+    }
+  fuse(map, kf, candidates);
+  for (const auto& mp : kf.map_points)
+    if (mp && !mp->bad) {
+      mp->compute_distinctive_descriptor();
+      mp->update_normal_and_depth();
+    }
+  kf.update_connections();
+}
+
+void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
+  BundleAdjuster ba;
+  {
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (kf.bad || map.keyframes().size() < 2) return;
+    ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40));
+  }
+  ba.solve(5, config_.local_ba_iterations);  // without the lock: tracking goes on
+  std::lock_guard<std::mutex> lock(map.mutex);
+  ba.apply(map);
+}
+
+void LocalMapping::cull_keyframes(Map& map, KeyFrame& kf) {
+  for (KeyFrame* candidate : kf.best_covisibles(-1)) {
+    if (candidate->id == map.origin_keyframe_id || candidate->bad) continue;
+    if (is_redundant_keyframe(*candidate)) map.erase_keyframe(candidate);
+  }
+}
+
+}  // namespace aie::slam

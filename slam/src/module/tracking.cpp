@@ -1,0 +1,419 @@
+#include "aie/slam/module/tracking.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aie/slam/feature/orb_matcher.hpp"
+#include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/optimize/bundle_adjustment.hpp"
+
+namespace aie::slam {
+
+const char* to_string(TrackingState state) {
+  switch (state) {
+    case TrackingState::NotInitialized: return "not_initialized";
+    case TrackingState::Ok: return "ok";
+    case TrackingState::Lost: return "lost";
+  }
+  return "unknown";
+}
+
+const char* to_string(InitFailure reason) {
+  switch (reason) {
+    case InitFailure::TooFewFeatures: return "too_few_features";
+    case InitFailure::TooFewMatches: return "too_few_matches";
+    case InitFailure::LowParallax: return "low_parallax";
+    case InitFailure::Ambiguous: return "ambiguous";
+    case InitFailure::TooFewTriangulated: return "too_few_triangulated";
+    case InitFailure::BundleAdjustment: return "bundle_adjustment";
+  }
+  return "unknown";
+}
+
+Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps)
+    : config_(config), atlas_(atlas), local_mapping_(local_mapping), initializer_(config) {
+  max_frames_between_keyframes_ = config.max_frames_between_keyframes > 0
+                                      ? config.max_frames_between_keyframes
+                                      : std::max(1, static_cast<int>(std::lround(fps > 0 ? fps : 30.0)));
+  atlas_.create_map();
+  stats_.maps = 1;
+}
+
+std::vector<Tracking::FrameRecord> Tracking::records() const {
+  std::lock_guard<std::mutex> lock(records_mutex_);
+  return records_;
+}
+
+Stats Tracking::stats() const {
+  std::lock_guard<std::mutex> lock(records_mutex_);
+  return stats_;
+}
+
+void Tracking::count_failure(InitFailure reason) {
+  std::lock_guard<std::mutex> lock(records_mutex_);
+  ++stats_.init_failures[to_string(reason)];
+}
+
+void Tracking::add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref) {
+  FrameRecord r;
+  r.timestamp = frame.timestamp;
+  r.tracked = tracked && frame.reference_keyframe;
+  if (r.tracked) {
+    r.map = atlas_.active_map();
+    r.reference = frame.reference_keyframe;
+    r.T_c_ref = T_c_ref;
+  }
+  std::lock_guard<std::mutex> lock(records_mutex_);
+  records_.push_back(r);
+}
+
+TrackResult Tracking::track(Frame frame) {
+  if (first_timestamp_ < 0) first_timestamp_ = frame.timestamp;
+  const double dt = last_timestamp_ >= 0 ? frame.timestamp - last_timestamp_ : 0.0;
+  last_timestamp_ = frame.timestamp;
+  frame.map_points.assign(frame.size(), nullptr);
+  frame.outlier.assign(frame.size(), false);
+  TrackResult result;
+  result.features = static_cast<int>(frame.size());
+  const TrackingState before = state_;
+
+  if (state_ != TrackingState::Ok) {
+    result = initialize(frame);
+    result.features = static_cast<int>(frame.size());
+  } else {
+    std::shared_ptr<Map> map = atlas_.active_map();
+    std::unique_lock<std::mutex> lock(map->mutex);
+    // The last frame follows its reference keyframe, which local BA may have moved.
+    if (last_frame_.reference_keyframe && !last_frame_.reference_keyframe->bad) {
+      const Eigen::Isometry3d T_lr = last_frame_.T_cw * last_ref_pose_at_track_.inverse();
+      last_frame_.T_cw = T_lr * last_frame_.reference_keyframe->T_cw;
+    }
+    bool ok = false;
+    if (has_velocity_) ok = track_with_motion_model(frame);
+    if (!ok) ok = track_reference_keyframe(frame);
+    int inliers = 0;
+    if (ok) ok = track_local_map(frame, inliers);
+    if (ok) {
+      velocity_ = frame.T_cw * last_frame_.T_cw.inverse();
+      has_velocity_ = true;
+      result.state = TrackingState::Ok;
+      result.has_pose = true;
+      result.T_world_cam = frame.T_cw.inverse();
+      result.inliers = inliers;
+      if (need_new_keyframe(frame, inliers)) {
+        create_keyframe(frame);
+        result.new_keyframe = true;
+      }
+      // Outliers are not carried to the next frame.
+      for (size_t i = 0; i < frame.size(); ++i)
+        if (frame.outlier[i]) frame.map_points[i].reset();
+      frame.reference_keyframe = reference_keyframe_;
+      last_ref_pose_at_track_ = reference_keyframe_->T_cw;
+      add_record(frame, true, frame.T_cw * last_ref_pose_at_track_.inverse());
+      last_frame_ = frame;
+      last_frame_tracked_ = true;
+      lock.unlock();
+    } else {
+      lock.unlock();
+      result.state = TrackingState::Lost;
+      add_record(frame, false);
+      start_new_map();
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    ++stats_.frames;
+    if (result.state == TrackingState::Ok) {
+      ++stats_.frames_tracked;
+      if (before == TrackingState::Ok) stats_.tracking_duration_s += dt;
+    } else if (result.state == TrackingState::Lost) {
+      ++stats_.frames_lost;
+    } else {
+      ++stats_.frames_not_initialized;
+    }
+    stats_.maps = static_cast<int>(atlas_.maps().size());
+  }
+  return result;
+}
+
+void Tracking::start_new_map() {
+  // Part 2 will try relocalisation first; for now a fresh map is started.
+  atlas_.create_map();
+  state_ = TrackingState::NotInitialized;
+  initializer_.reset();
+  has_velocity_ = false;
+  last_frame_tracked_ = false;
+  reference_keyframe_.reset();
+  local_keyframes_.clear();
+  local_points_.clear();
+  last_frame_ = Frame();
+}
+
+TrackResult Tracking::initialize(Frame& frame) {
+  TrackResult result;
+  result.state = TrackingState::NotInitialized;
+  if (static_cast<int>(frame.size()) < config_.init_min_features) {
+    count_failure(InitFailure::TooFewFeatures);
+    initializer_.reset();
+    add_record(frame, false);
+    return result;
+  }
+  const bool window_expired =
+      initializer_.has_reference() && frame.timestamp - initializer_.reference().timestamp > config_.init_max_window_s;
+  if (!initializer_.has_reference() || window_expired) {
+    initializer_.set_reference(frame);
+    add_record(frame, false);
+    reference_record_index_ = records_.size() - 1;
+    return result;
+  }
+  const uint64_t seed = config_.seed + 7919 * init_attempts_++;
+  MonocularInitializer::Attempt attempt = initializer_.try_initialize(frame, seed);
+  if (!attempt.ok) {
+    count_failure(attempt.failure);
+    if (attempt.failure == InitFailure::TooFewMatches) {
+      // The reference has drifted out of view: start again from this frame.
+      initializer_.set_reference(frame);
+      add_record(frame, false);
+      reference_record_index_ = records_.size() - 1;
+    } else {
+      add_record(frame, false);
+    }
+    return result;
+  }
+  if (!create_initial_map(frame, attempt)) {
+    count_failure(InitFailure::BundleAdjustment);
+    initializer_.reset();
+    add_record(frame, false);
+    return result;
+  }
+  state_ = TrackingState::Ok;
+  result.state = TrackingState::Ok;
+  result.has_pose = true;
+  result.T_world_cam = frame.T_cw.inverse();
+  result.inliers = frame.matched_inliers();
+  result.new_keyframe = true;
+  result.initialized_now = true;
+  {
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    if (stats_.init_time_s < 0) stats_.init_time_s = frame.timestamp - first_timestamp_;
+    // The reference frame is now the map's first keyframe.
+    FrameRecord& r = records_[reference_record_index_];
+    r.tracked = true;
+    r.map = atlas_.active_map();
+    r.reference = local_keyframes_.front();
+    r.T_c_ref = Eigen::Isometry3d::Identity();
+    ++stats_.frames_tracked;
+    --stats_.frames_not_initialized;
+  }
+  add_record(frame, true, Eigen::Isometry3d::Identity());  // the frame is the second keyframe
+  return result;
+}
+
+bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Attempt& attempt) {
+  std::shared_ptr<Map> map = atlas_.active_map();
+  std::unique_lock<std::mutex> lock(map->mutex);
+  map->clear();
+  Frame& ref = initializer_.reference();
+  ref.T_cw = Eigen::Isometry3d::Identity();
+  ref.map_points.assign(ref.size(), nullptr);
+  ref.outlier.assign(ref.size(), false);
+  frame.T_cw = Eigen::Isometry3d::Identity();
+  frame.T_cw.linear() = attempt.geometry.R21;
+  frame.T_cw.translation() = attempt.geometry.t21;
+  auto kf1 = std::make_shared<KeyFrame>(atlas_.next_keyframe_id(), map->id, ref);
+  auto kf2 = std::make_shared<KeyFrame>(atlas_.next_keyframe_id(), map->id, frame);
+  map->add_keyframe(kf1);
+  map->add_keyframe(kf2);
+  for (size_t i1 = 0; i1 < attempt.matches12.size(); ++i1) {
+    const int i2 = attempt.matches12[i1];
+    if (i2 < 0 || !attempt.geometry.triangulated[i1]) continue;
+    auto mp = std::make_shared<MapPoint>(atlas_.next_point_id(), map->id, attempt.geometry.points[i1], kf2.get());
+    kf1->map_points[i1] = mp;
+    kf2->map_points[i2] = mp;
+    mp->add_observation(kf1.get(), static_cast<int>(i1));
+    mp->add_observation(kf2.get(), i2);
+    mp->compute_distinctive_descriptor();
+    mp->update_normal_and_depth();
+    map->add_point(mp);
+  }
+  kf1->update_connections();
+  kf2->update_connections();
+  BundleAdjuster ba;
+  ba.collect_global(*map);
+  ba.solve(20, 0);
+  ba.apply(*map);
+  const double median = kf1->median_depth();
+  if (!(median > 0) || kf2->tracked_points(1) < 50) {
+    map->clear();
+    return false;
+  }
+  // Scale so that the first keyframe's median depth is 1.
+  const double s = 1.0 / median;
+  kf2->T_cw.translation() *= s;
+  for (const auto& [pid, mp] : map->points()) {
+    mp->position *= s;
+    mp->update_normal_and_depth();
+  }
+  frame.T_cw = kf2->T_cw;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    frame.map_points[i] = kf2->map_points[i];
+    frame.outlier[i] = false;
+  }
+  frame.reference_keyframe = kf2;
+  reference_keyframe_ = kf2;
+  last_ref_pose_at_track_ = kf2->T_cw;
+  last_keyframe_frame_id_ = frame.id;
+  local_keyframes_ = {kf1, kf2};
+  local_points_.clear();
+  for (const auto& [pid, mp] : map->points()) local_points_.push_back(mp);
+  last_frame_ = frame;
+  last_frame_tracked_ = true;
+  has_velocity_ = false;
+  lock.unlock();
+  local_mapping_.insert(map, kf1);
+  local_mapping_.insert(map, kf2);
+  return true;
+}
+
+void Tracking::discard_outliers(Frame& frame) {
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (frame.outlier[i]) {
+      frame.map_points[i].reset();
+      frame.outlier[i] = false;
+    }
+  }
+}
+
+bool Tracking::track_with_motion_model(Frame& frame) {
+  frame.T_cw = velocity_ * last_frame_.T_cw;
+  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+  constexpr double kRadius = 15.0;
+  int matches = search_by_projection(frame, last_frame_, kRadius);
+  if (matches < 20) {
+    std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+    matches = search_by_projection(frame, last_frame_, 2 * kRadius);
+  }
+  if (matches < 20) return false;
+  optimize_pose(frame);
+  discard_outliers(frame);
+  return frame.matched_inliers() >= 10;
+}
+
+bool Tracking::track_reference_keyframe(Frame& frame) {
+  if (!reference_keyframe_ || reference_keyframe_->bad) return false;
+  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+  const int matches = search_by_descriptor(*reference_keyframe_, frame);
+  if (matches < 15) return false;
+  frame.T_cw = last_frame_.T_cw;
+  optimize_pose(frame);
+  discard_outliers(frame);
+  return frame.matched_inliers() >= 10;
+}
+
+void Tracking::update_local_map(Frame& frame) {
+  // Keyframes that see the frame's points, weighted by how many.
+  std::map<uint64_t, std::pair<KeyFrame*, int>> counts;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& mp = frame.map_points[i];
+    if (!mp) continue;
+    if (mp->bad) {
+      frame.map_points[i].reset();
+      continue;
+    }
+    for (const auto& [kid, obs] : mp->observations) {
+      auto& c = counts[kid];
+      c.first = obs.first;
+      ++c.second;
+    }
+  }
+  local_keyframes_.clear();
+  KeyFrame* best = nullptr;
+  int best_count = 0;
+  for (const auto& [kid, c] : counts) {
+    if (c.first->bad) continue;
+    if (c.second > best_count) {
+      best_count = c.second;
+      best = c.first;
+    }
+    c.first->marked_for_tracking = frame.id;
+    local_keyframes_.push_back(c.first->shared_from_this());
+  }
+  // Plus their best neighbours, children and parent, up to 80 keyframes.
+  constexpr size_t kMaxLocalKeyframes = 80;
+  const size_t direct = local_keyframes_.size();
+  for (size_t k = 0; k < direct && local_keyframes_.size() < kMaxLocalKeyframes; ++k) {
+    KeyFrame* kf = local_keyframes_[k].get();
+    auto add = [&](KeyFrame* n) {
+      if (!n || n->bad || n->marked_for_tracking == frame.id) return;
+      n->marked_for_tracking = frame.id;
+      local_keyframes_.push_back(n->shared_from_this());
+    };
+    for (KeyFrame* n : kf->best_covisibles(10)) add(n);
+    for (const auto& [cid, child] : kf->children) add(child);
+    add(kf->parent.get());
+  }
+  if (best) reference_keyframe_ = best->shared_from_this();
+  local_points_.clear();
+  for (const auto& kf : local_keyframes_)
+    for (const auto& mp : kf->map_points) {
+      if (!mp || mp->bad || mp->marked_local_points == frame.id) continue;
+      mp->marked_local_points = frame.id;
+      local_points_.push_back(mp);
+    }
+}
+
+bool Tracking::track_local_map(Frame& frame, int& inliers) {
+  update_local_map(frame);
+  for (const auto& mp : frame.map_points) {
+    if (!mp) continue;
+    ++mp->visible;
+    mp->marked_for_tracking = frame.id;  // already matched: the projection search skips it
+  }
+  search_by_projection(frame, local_points_, 1.0);
+  optimize_pose(frame);
+  inliers = 0;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const auto& mp = frame.map_points[i];
+    if (!mp) continue;
+    if (frame.outlier[i]) continue;
+    ++mp->found;
+    if (!mp->observations.empty()) ++inliers;
+  }
+  return inliers >= config_.min_tracked_inliers;
+}
+
+bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
+  if (local_mapping_.queued() >= 3) return false;  // local mapping is behind: let it catch up
+  const std::shared_ptr<Map> map = atlas_.active_map();
+  const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
+  const int reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
+  const bool idle = local_mapping_.idle();
+  const bool waited_max = frame.id >= last_keyframe_frame_id_ + max_frames_between_keyframes_;
+  const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
+  const bool few_tracked = inliers < 0.9 * reference_matches && inliers > 15;
+  return (waited_max || can_insert) && few_tracked;
+}
+
+void Tracking::create_keyframe(Frame& frame) {
+  std::shared_ptr<Map> map = atlas_.active_map();
+  for (size_t i = 0; i < frame.size(); ++i)
+    if (frame.outlier[i]) frame.map_points[i].reset();
+  auto kf = std::make_shared<KeyFrame>(atlas_.next_keyframe_id(), map->id, frame);
+  map->add_keyframe(kf);
+  for (size_t i = 0; i < kf->map_points.size(); ++i) {
+    const auto& mp = kf->map_points[i];
+    if (!mp || mp->bad) {
+      kf->map_points[i].reset();
+      continue;
+    }
+    mp->add_observation(kf.get(), static_cast<int>(i));
+    mp->update_normal_and_depth();
+    mp->compute_distinctive_descriptor();
+  }
+  kf->update_connections();
+  reference_keyframe_ = kf;
+  last_keyframe_frame_id_ = frame.id;
+  local_mapping_.insert(map, kf);
+}
+
+}  // namespace aie::slam

@@ -1,0 +1,299 @@
+#include "aie/slam/optimize/bundle_adjustment.hpp"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
+#include <map>
+
+#include "aie/slam/data/keyframe.hpp"
+#include "aie/slam/data/map.hpp"
+
+namespace aie::slam {
+
+void pose_to_params(const Eigen::Isometry3d& T, double* params) {
+  const Eigen::Matrix3d R = T.rotation();
+  ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(R.data()), params);
+  params[3] = T.translation().x();
+  params[4] = T.translation().y();
+  params[5] = T.translation().z();
+}
+
+Eigen::Isometry3d params_to_pose(const double* params) {
+  Eigen::Matrix3d R;
+  ceres::AngleAxisToRotationMatrix(params, ceres::ColumnMajorAdapter3x3(R.data()));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = Eigen::Vector3d(params[3], params[4], params[5]);
+  return T;
+}
+
+namespace {
+
+// Residual of one observation, whitened by the keypoint level's sigma.
+struct ReprojectionCost {
+  ReprojectionCost(double u, double v, double fx, double fy, double cx, double cy, double sqrt_info)
+      : u(u), v(v), fx(fx), fy(fy), cx(cx), cy(cy), sqrt_info(sqrt_info) {}
+  template <typename T>
+  bool operator()(const T* pose, const T* point, T* residual) const {
+    T p[3];
+    ceres::AngleAxisRotatePoint(pose, point, p);
+    p[0] += pose[3];
+    p[1] += pose[4];
+    p[2] += pose[5];
+    if (p[2] < T(1e-6)) return false;  // behind the camera: reject the step
+    residual[0] = T(sqrt_info) * (T(fx) * p[0] / p[2] + T(cx) - T(u));
+    residual[1] = T(sqrt_info) * (T(fy) * p[1] / p[2] + T(cy) - T(v));
+    return true;
+  }
+  double u, v, fx, fy, cx, cy, sqrt_info;
+};
+
+struct PoseOnlyCost {
+  PoseOnlyCost(const Eigen::Vector3d& X, double u, double v, double fx, double fy, double cx, double cy, double sqrt_info)
+      : X(X), inner(u, v, fx, fy, cx, cy, sqrt_info) {}
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const T point[3] = {T(X.x()), T(X.y()), T(X.z())};
+    return inner(pose, point, residual);
+  }
+  Eigen::Vector3d X;
+  ReprojectionCost inner;
+};
+
+double chi2_of(const double* pose, const double* point, double u, double v, double fx, double fy, double cx, double cy,
+               double sqrt_info, bool* behind) {
+  double p[3];
+  ceres::AngleAxisRotatePoint(pose, point, p);
+  p[0] += pose[3];
+  p[1] += pose[4];
+  p[2] += pose[5];
+  *behind = p[2] <= 1e-6;
+  if (*behind) return 1e30;
+  const double ex = sqrt_info * (fx * p[0] / p[2] + cx - u), ey = sqrt_info * (fy * p[1] / p[2] + cy - v);
+  return ex * ex + ey * ey;
+}
+
+ceres::Solver::Options solver_options(int iterations, ceres::LinearSolverType type) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = type;
+  options.max_num_iterations = iterations;
+  options.num_threads = 1;  // deterministic, and the machine is shared
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  return options;
+}
+
+}  // namespace
+
+int optimize_pose(Frame& frame) {
+  const CameraGeometry& cam = *frame.camera;
+  const ScalePyramid& pyr = *frame.pyramid;
+  const Features& f = *frame.features;
+  struct Obs {
+    int index;
+    Eigen::Vector3d X;
+  };
+  std::vector<Obs> obs;
+  for (size_t i = 0; i < frame.map_points.size(); ++i) {
+    const auto& mp = frame.map_points[i];
+    if (!mp || mp->bad) {
+      frame.map_points[i].reset();
+      continue;
+    }
+    frame.outlier[i] = false;
+    obs.push_back({static_cast<int>(i), mp->position});
+  }
+  if (obs.size() < 3) return 0;
+  double pose[6];
+  pose_to_params(frame.T_cw, pose);
+  ceres::HuberLoss huber(std::sqrt(kChi2Mono));
+  constexpr int kRounds = 4;
+  for (int round = 0; round < kRounds; ++round) {
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    int used = 0;
+    for (const Obs& o : obs) {
+      if (frame.outlier[o.index]) continue;
+      bool behind = false;
+      const double level_info = std::sqrt(pyr.inv_sigma2[f.keypoints[o.index].octave]);
+      chi2_of(pose, o.X.data(), f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy, cam.cx, cam.cy,
+              level_info, &behind);
+      if (behind) continue;
+      auto* cost = new ceres::AutoDiffCostFunction<PoseOnlyCost, 2, 6>(new PoseOnlyCost(
+          o.X, f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy, cam.cx, cam.cy, level_info));
+      problem.AddResidualBlock(cost, round < kRounds - 1 ? &huber : nullptr, pose);
+      ++used;
+    }
+    if (used < 3) break;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options(10, ceres::DENSE_QR), &problem, &summary);
+    // Re-classify every observation, so earlier outliers can come back.
+    for (const Obs& o : obs) {
+      bool behind = false;
+      const double level_info = std::sqrt(pyr.inv_sigma2[f.keypoints[o.index].octave]);
+      const double chi2 = chi2_of(pose, o.X.data(), f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy,
+                                  cam.cx, cam.cy, level_info, &behind);
+      frame.outlier[o.index] = behind || chi2 > kChi2Mono;
+    }
+  }
+  const Eigen::Isometry3d T = params_to_pose(pose);
+  if (T.matrix().allFinite()) frame.T_cw = T;
+  int inliers = 0;
+  for (const Obs& o : obs)
+    if (!frame.outlier[o.index]) ++inliers;
+  return inliers;
+}
+
+void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark) {
+  poses_.clear();
+  points_.clear();
+  observations_.clear();
+  fx_ = keyframe.camera->fx;
+  fy_ = keyframe.camera->fy;
+  cx_ = keyframe.camera->cx;
+  cy_ = keyframe.camera->cy;
+  constexpr int kMaxLocalKeyframes = 20;
+  std::vector<KeyFrame*> local = {&keyframe};
+  keyframe.marked_for_local_ba = mark;
+  for (KeyFrame* kf : keyframe.best_covisibles(kMaxLocalKeyframes)) {
+    kf->marked_for_local_ba = mark;
+    local.push_back(kf);
+  }
+  std::map<uint64_t, int> point_index;
+  for (KeyFrame* kf : local) {
+    poses_.push_back({kf->shared_from_this(), {}, kf->id == map.origin_keyframe_id});
+    pose_to_params(kf->T_cw, poses_.back().params);
+    for (const auto& mp : kf->map_points) {
+      if (!mp || mp->bad || point_index.count(mp->id)) continue;
+      point_index[mp->id] = static_cast<int>(points_.size());
+      points_.push_back({mp, {mp->position.x(), mp->position.y(), mp->position.z()}});
+    }
+  }
+  // Keyframes outside the window that see local points hold the gauge.
+  std::map<uint64_t, KeyFrame*> fixed;
+  for (const auto& pb : points_)
+    for (const auto& [kid, obs] : pb.point->observations)
+      if (obs.first->marked_for_local_ba != mark && !obs.first->bad) fixed[kid] = obs.first;
+  for (const auto& [kid, kf] : fixed) {
+    poses_.push_back({kf->shared_from_this(), {}, true});
+    pose_to_params(kf->T_cw, poses_.back().params);
+  }
+  for (size_t pi = 0; pi < poses_.size(); ++pi) {
+    const KeyFrame& kf = *poses_[pi].keyframe;
+    const Features& f = *kf.features;
+    for (size_t k = 0; k < kf.map_points.size(); ++k) {
+      const auto& mp = kf.map_points[k];
+      if (!mp || mp->bad) continue;
+      auto it = point_index.find(mp->id);
+      if (it == point_index.end()) continue;
+      observations_.push_back({static_cast<int>(pi), it->second, static_cast<int>(k), f.undistorted[k].x(),
+                               f.undistorted[k].y(), std::sqrt(kf.pyramid->inv_sigma2[f.keypoints[k].octave])});
+    }
+  }
+  (void)map;
+}
+
+void BundleAdjuster::collect_global(const Map& map) {
+  poses_.clear();
+  points_.clear();
+  observations_.clear();
+  std::map<uint64_t, int> point_index;
+  for (const auto& [kid, kf] : map.keyframes()) {
+    if (kf->bad) continue;
+    fx_ = kf->camera->fx;
+    fy_ = kf->camera->fy;
+    cx_ = kf->camera->cx;
+    cy_ = kf->camera->cy;
+    poses_.push_back({kf, {}, kid == map.origin_keyframe_id});
+    pose_to_params(kf->T_cw, poses_.back().params);
+  }
+  for (const auto& [pid, mp] : map.points()) {
+    if (mp->bad) continue;
+    point_index[pid] = static_cast<int>(points_.size());
+    points_.push_back({mp, {mp->position.x(), mp->position.y(), mp->position.z()}});
+  }
+  for (size_t pi = 0; pi < poses_.size(); ++pi) {
+    const KeyFrame& kf = *poses_[pi].keyframe;
+    const Features& f = *kf.features;
+    for (size_t k = 0; k < kf.map_points.size(); ++k) {
+      const auto& mp = kf.map_points[k];
+      if (!mp || mp->bad) continue;
+      auto it = point_index.find(mp->id);
+      if (it == point_index.end()) continue;
+      observations_.push_back({static_cast<int>(pi), it->second, static_cast<int>(k), f.undistorted[k].x(),
+                               f.undistorted[k].y(), std::sqrt(kf.pyramid->inv_sigma2[f.keypoints[k].octave])});
+    }
+  }
+}
+
+void BundleAdjuster::solve(int first_iterations, int second_iterations) {
+  if (observations_.empty()) return;
+  ceres::HuberLoss huber(std::sqrt(kChi2Mono));
+  auto classify = [&]() {
+    for (Observation& o : observations_) {
+      bool behind = false;
+      const double chi2 = chi2_of(poses_[o.pose].params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info,
+                                  &behind);
+      o.outlier = behind || chi2 > kChi2Mono;
+    }
+  };
+  auto run = [&](int iterations, bool robust, bool skip_outliers) {
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    std::vector<bool> pose_used(poses_.size(), false);
+    int residuals = 0;
+    for (const Observation& o : observations_) {
+      if (skip_outliers && o.outlier) continue;
+      bool behind = false;
+      chi2_of(poses_[o.pose].params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info, &behind);
+      if (behind) continue;  // Ceres needs a valid residual at the start
+      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3>(
+          new ReprojectionCost(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info));
+      problem.AddResidualBlock(cost, robust ? &huber : nullptr, poses_[o.pose].params, points_[o.point].params);
+      pose_used[o.pose] = true;
+      ++residuals;
+    }
+    if (residuals == 0) return;
+    for (size_t i = 0; i < poses_.size(); ++i)
+      if (pose_used[i] && poses_[i].fixed) problem.SetParameterBlockConstant(poses_[i].params);
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options(iterations, ceres::SPARSE_SCHUR), &problem, &summary);
+  };
+  run(first_iterations, true, false);
+  classify();
+  if (second_iterations > 0) {
+    run(second_iterations, false, true);
+    classify();
+  }
+}
+
+int BundleAdjuster::apply(Map& map) {
+  for (const PoseBlock& pb : poses_) {
+    if (pb.fixed || pb.keyframe->bad) continue;
+    const Eigen::Isometry3d T = params_to_pose(pb.params);
+    if (T.matrix().allFinite()) pb.keyframe->T_cw = T;
+  }
+  for (const PointBlock& pb : points_) {
+    if (pb.point->bad) continue;
+    const Eigen::Vector3d X(pb.params[0], pb.params[1], pb.params[2]);
+    if (X.allFinite()) pb.point->position = X;
+  }
+  int erased = 0;
+  for (const Observation& o : observations_) {
+    if (!o.outlier) continue;
+    KeyFrame* kf = poses_[o.pose].keyframe.get();
+    if (kf->bad) continue;
+    if (kf->map_points[o.keypoint] == points_[o.point].point) {
+      map.erase_observation(kf, o.keypoint);
+      ++erased;
+    }
+  }
+  for (const PointBlock& pb : points_)
+    if (!pb.point->bad) pb.point->update_normal_and_depth();
+  return erased;
+}
+
+}  // namespace aie::slam

@@ -1,0 +1,158 @@
+#include "aie/slam/system.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "aie/slam/data/map.hpp"
+#include "aie/slam/feature/orb_extractor.hpp"
+#include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/tracking.hpp"
+
+namespace aie::slam {
+
+namespace {
+
+Config checked(Config c) {
+  if (c.init_min_matches < 8) throw std::invalid_argument("slam config: init_min_matches must be >= 8");
+  if (c.init_min_features < c.init_min_matches)
+    throw std::invalid_argument("slam config: init_min_features must be >= init_min_matches");
+  if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
+  if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
+  if (c.deterministic) c.threaded = false;
+  return c;
+}
+
+OrbParams orb_params(const Config& c) {
+  OrbParams p;
+  p.features = c.features;
+  p.levels = c.levels;
+  p.scale_factor = c.scale_factor;
+  p.ini_fast = c.ini_fast;
+  p.min_fast = c.min_fast;
+  return p;
+}
+
+}  // namespace
+
+struct System::Impl {
+  Impl(const aie::camera::PinholeCamera& cam, const Config& cfg)
+      : config(checked(cfg)),
+        camera(std::make_shared<CameraGeometry>(cam)),
+        pyramid(std::make_shared<ScalePyramid>(config.levels, config.scale_factor)),
+        extractor(orb_params(config)),
+        local_mapping(config, atlas),
+        tracking(config, atlas, local_mapping, cam.fps) {
+    local_mapping.start_thread();
+  }
+  Config config;
+  std::shared_ptr<const CameraGeometry> camera;
+  std::shared_ptr<const ScalePyramid> pyramid;
+  OrbExtractor extractor;
+  Atlas atlas;
+  LocalMapping local_mapping;
+  Tracking tracking;
+  uint64_t next_frame_id = 0;
+  double last_timestamp = -1e300;
+  bool shut_down = false;
+};
+
+System::System(const aie::camera::PinholeCamera& camera, const Config& config)
+    : impl_(std::make_unique<Impl>(camera, config)) {}
+
+System::~System() { shutdown(); }
+
+TrackResult System::track(const cv::Mat& image, double timestamp) {
+  Impl& s = *impl_;
+  if (s.shut_down) throw std::logic_error("System::track after shutdown()");
+  if (image.empty()) throw std::invalid_argument("System::track: empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4))
+    throw std::invalid_argument("System::track: expected an 8-bit gray, BGR or BGRA image");
+  if (image.cols != s.camera->camera.width || image.rows != s.camera->camera.height)
+    throw std::invalid_argument("System::track: image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                " but the camera is " + std::to_string(s.camera->camera.width) + "x" +
+                                std::to_string(s.camera->camera.height));
+  if (!(timestamp > s.last_timestamp)) throw std::invalid_argument("System::track: timestamps must increase");
+  s.last_timestamp = timestamp;
+  cv::Mat gray;
+  if (image.channels() == 3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else
+    gray = image;
+
+  auto features = std::make_shared<Features>();
+  s.extractor.extract(gray, features->keypoints, features->descriptors);
+  features->undistorted.reserve(features->keypoints.size());
+  const bool distorted = s.camera->camera.has_distortion();
+  for (const auto& kp : features->keypoints) {
+    const Eigen::Vector2d px(kp.pt.x, kp.pt.y);
+    features->undistorted.push_back(distorted ? s.camera->camera.undistort(px) : px);
+  }
+  features->grid.build(features->undistorted, *s.camera);
+
+  Frame frame;
+  frame.id = s.next_frame_id++;
+  frame.timestamp = timestamp;
+  frame.camera = s.camera;
+  frame.pyramid = s.pyramid;
+  frame.features = features;
+  TrackResult result = s.tracking.track(std::move(frame));
+  if (!s.config.threaded) s.local_mapping.process_pending();
+  return result;
+}
+
+void System::shutdown() {
+  if (!impl_ || impl_->shut_down) return;
+  impl_->local_mapping.stop();
+  impl_->shut_down = true;
+}
+
+std::vector<StampedPose> System::trajectory() const {
+  std::vector<StampedPose> out;
+  for (const auto& r : impl_->tracking.records()) {
+    if (!r.tracked || !r.map || !r.reference) continue;
+    std::lock_guard<std::mutex> lock(r.map->mutex);
+    const Eigen::Isometry3d T_cw = r.T_c_ref * r.reference->pose_cw();
+    out.push_back({r.timestamp, T_cw.inverse(), r.map->id});
+  }
+  return out;
+}
+
+std::vector<StampedPose> System::keyframe_trajectory() const {
+  std::vector<StampedPose> out;
+  for (const auto& map : impl_->atlas.maps()) {
+    std::lock_guard<std::mutex> lock(map->mutex);
+    for (const auto& [kid, kf] : map->keyframes())
+      if (!kf->bad) out.push_back({kf->timestamp, kf->T_cw.inverse(), map->id});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.timestamp < b.timestamp; });
+  return out;
+}
+
+std::vector<Eigen::Vector3d> System::map_points() const {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& map : impl_->atlas.maps()) {
+    std::lock_guard<std::mutex> lock(map->mutex);
+    for (const auto& [pid, mp] : map->points())
+      if (!mp->bad) out.push_back(mp->position);
+  }
+  return out;
+}
+
+Stats System::stats() const {
+  Stats st = impl_->tracking.stats();
+  st.keyframes = st.map_points = st.keyframes_culled = st.map_points_culled = 0;
+  for (const auto& map : impl_->atlas.maps()) {
+    std::lock_guard<std::mutex> lock(map->mutex);
+    st.keyframes += static_cast<int>(map->keyframes().size());
+    st.map_points += static_cast<int>(map->points().size());
+    st.keyframes_culled += map->keyframes_culled;
+    st.map_points_culled += map->points_culled;
+  }
+  st.maps = static_cast<int>(impl_->atlas.maps().size());
+  return st;
+}
+
+}  // namespace aie::slam

@@ -1,0 +1,266 @@
+#include "dcp_uti.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+namespace aie::dcp_uti {
+namespace {
+
+// Share of the dark channel whose median chromaticity defines the water colour.
+constexpr double kWaterReferenceFraction = 0.05;
+// B is averaged over the accepted candidates within this top share of their
+// brightness, so one noisy pixel does not set it.
+constexpr double kBrightestShare = 0.1;
+
+void require_bgr8(const cv::Mat& bgr, const char* fn) {
+  if (bgr.empty()) throw std::invalid_argument(std::string(fn) + ": image is empty");
+  if (bgr.type() != CV_8UC3)
+    throw std::invalid_argument(std::string(fn) + ": wants an 8-bit BGR image, got " +
+                                std::to_string(bgr.channels()) + " channel(s) of depth " +
+                                std::to_string(bgr.depth()));
+}
+
+void require(bool ok, const char* fn, const std::string& what) {
+  if (!ok) throw std::invalid_argument(std::string(fn) + ": " + what);
+}
+
+void check_settings(const DcpSettings& s, const char* fn) {
+  require(s.patch_size >= 1 && s.patch_size <= 101, fn, "patch_size must be in [1, 101]");
+  require(s.omega > 0.0 && s.omega <= 1.0, fn, "omega must be in (0, 1]");
+  require(s.t0 > 0.0 && s.t0 < 1.0, fn, "t0 must be in (0, 1)");
+  require(s.bright_fraction > 0.0 && s.bright_fraction <= 0.1, fn, "bright_fraction must be in (0, 0.1]");
+  require(s.chroma_tolerance > 0.0 && s.chroma_tolerance <= 2.0, fn, "chroma_tolerance must be in (0, 2]");
+  require(s.refine_radius >= 1 && s.refine_radius <= 500, fn, "refine_radius must be in [1, 500]");
+  require(s.refine_eps > 0.0 && s.refine_eps <= 10.0, fn, "refine_eps must be in (0, 10]");
+  require(s.refine_subsample >= 1 && s.refine_subsample <= 16, fn, "refine_subsample must be in [1, 16]");
+  require(s.clarity >= 0.0 && s.clarity <= 10.0, fn, "clarity must be in [0, 10]");
+  require(s.clarity_sigma > 0.0 && s.clarity_sigma <= 20.0, fn, "clarity_sigma must be in (0, 20]");
+}
+
+// The smallest dark-channel value v such that at least `count` pixels are >= v.
+int top_threshold(const cv::Mat& dark, int64_t count) {
+  std::array<int64_t, 256> hist{};
+  for (int y = 0; y < dark.rows; ++y) {
+    const uint8_t* p = dark.ptr<uint8_t>(y);
+    for (int x = 0; x < dark.cols; ++x) ++hist[p[x]];
+  }
+  int64_t seen = 0;
+  for (int v = 255; v >= 0; --v) {
+    seen += hist[v];
+    if (seen >= count) return v;
+  }
+  return 0;
+}
+
+struct Candidate {
+  int dark;  // dark-channel value
+  int sum;   // B + G + R
+  cv::Vec3b colour;
+};
+
+}  // namespace
+
+cv::Mat dark_channel(const cv::Mat& bgr, int patch_size) {
+  require_bgr8(bgr, "dark_channel");
+  require(patch_size >= 1, "dark_channel", "patch_size must be >= 1");
+  cv::Mat min_rgb(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    uint8_t* d = min_rgb.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3) d[x] = std::min(p[0], std::min(p[1], p[2]));
+  }
+  // A rectangular erosion is OpenCV's separable, vectorised running minimum;
+  // the default border (the type's maximum) leaves the minimum unaffected.
+  cv::Mat dark;
+  cv::erode(min_rgb, dark, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(patch_size, patch_size)));
+  return dark;
+}
+
+cv::Vec3d estimate_background(const cv::Mat& bgr, const cv::Mat& dark, const DcpSettings& s,
+                              DcpReport* report) {
+  require_bgr8(bgr, "estimate_background");
+  require(dark.type() == CV_8UC1 && dark.size() == bgr.size(), "estimate_background",
+          "dark channel must be 8-bit with the image's size");
+  const int64_t n = static_cast<int64_t>(bgr.total());
+  // The pool: the top 5% of the dark channel, which is mostly water even when
+  // a lamp or a white object fills all of the top 0.1%.
+  const int pool_level =
+      top_threshold(dark, std::max<int64_t>(1, std::llround(kWaterReferenceFraction * static_cast<double>(n))));
+  std::vector<Candidate> pool;
+  std::vector<float> chroma[3];
+  for (int y = 0; y < bgr.rows; ++y) {
+    const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
+    const uint8_t* d = dark.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      if (d[x] < pool_level) continue;
+      const int sum = p[x][0] + p[x][1] + p[x][2];
+      pool.push_back({d[x], sum, p[x]});
+      for (int k = 0; k < 3; ++k)
+        chroma[k].push_back(sum > 0 ? static_cast<float>(p[x][k]) / sum : 1.0f / 3.0f);
+    }
+  }
+  // Water colour: the pool's median chromaticity per channel.
+  double water[3];
+  for (int k = 0; k < 3; ++k) {
+    std::vector<float> v = chroma[k];
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    water[k] = v[v.size() / 2];
+  }
+  // Chromatic consistency: keep the pool pixels whose colour is the water's.
+  std::vector<Candidate> consistent;
+  if (s.chromatic_check) {
+    for (size_t i = 0; i < pool.size(); ++i) {
+      double dist = 0;
+      for (int k = 0; k < 3; ++k) dist += std::fabs(chroma[k][i] - water[k]);
+      if (dist <= s.chroma_tolerance) consistent.push_back(pool[i]);
+    }
+  } else {
+    consistent = pool;
+  }
+  const size_t rejected = pool.size() - consistent.size();
+  const bool fallback = consistent.empty();
+  if (fallback) consistent = pool;  // reported below; cannot happen unless the pool is degenerate
+  // Candidates: the brightest bright_fraction of the dark channel among them.
+  const size_t want = static_cast<size_t>(
+      std::clamp<int64_t>(std::llround(s.bright_fraction * static_cast<double>(n)), 1,
+                          static_cast<int64_t>(consistent.size())));
+  std::nth_element(consistent.begin(), consistent.begin() + (want - 1), consistent.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.dark > b.dark; });
+  consistent.resize(want);
+  // B: the brightest candidates (by B+G+R), averaged over their top 10%.
+  std::sort(consistent.begin(), consistent.end(),
+            [](const Candidate& a, const Candidate& b) { return a.sum > b.sum; });
+  const size_t take = std::max<size_t>(1, static_cast<size_t>(kBrightestShare * static_cast<double>(want)));
+  cv::Vec3d b(0, 0, 0);
+  for (size_t i = 0; i < take; ++i)
+    for (int k = 0; k < 3; ++k) b[k] += consistent[i].colour[k];
+  b /= static_cast<double>(take);
+  if (report != nullptr) {
+    report->background = b;
+    report->candidates = static_cast<int>(want);
+    report->rejected = static_cast<int>(rejected);
+    report->background_fallback = fallback;
+  }
+  return b;
+}
+
+cv::Mat raw_transmission(const cv::Mat& bgr, const cv::Vec3d& background, const DcpSettings& s) {
+  require_bgr8(bgr, "raw_transmission");
+  // U^c / B^c through a table per channel, in 1/255 steps and capped at 1
+  // (brighter than B means no haze there; t is floored at t0 later anyway).
+  // B^c is at least 1 so a black channel of B cannot divide by zero.
+  uint8_t norm[3][256];
+  for (int c = 0; c < 3; ++c) {
+    const double bc = std::max(background[c], 1.0);
+    for (int v = 0; v < 256; ++v) norm[c][v] = cv::saturate_cast<uint8_t>(255.0 * std::min(1.0, v / bc));
+  }
+  cv::Mat min_norm(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    uint8_t* d = min_norm.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3)
+      d[x] = std::min(norm[0][p[0]], std::min(norm[1][p[1]], norm[2][p[2]]));
+  }
+  cv::Mat dark;
+  cv::erode(min_norm, dark, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s.patch_size, s.patch_size)));
+  cv::Mat lut(1, 256, CV_32F);
+  for (int v = 0; v < 256; ++v) lut.at<float>(v) = static_cast<float>(1.0 - s.omega * v / 255.0);
+  cv::Mat t;
+  cv::LUT(dark, lut, t);
+  return t;
+}
+
+cv::Mat refine_transmission(const cv::Mat& bgr, const cv::Mat& t, const DcpSettings& s) {
+  require_bgr8(bgr, "refine_transmission");
+  require(t.type() == CV_32FC1 && t.size() == bgr.size(), "refine_transmission",
+          "t must be CV_32F with the image's size");
+  cv::Mat gray, guide;
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  gray.convertTo(guide, CV_32F, 1.0 / 255.0);
+  // Fast guided filter (He & Sun 2015): coefficients on a subsampled grid,
+  // upsampled and applied to the full-resolution guide.
+  const int sub = std::min({s.refine_subsample, bgr.cols, bgr.rows});
+  cv::Mat guide_s = guide, t_s = t;
+  if (sub > 1) {
+    const cv::Size small((bgr.cols + sub - 1) / sub, (bgr.rows + sub - 1) / sub);
+    cv::resize(guide, guide_s, small, 0, 0, cv::INTER_AREA);
+    cv::resize(t, t_s, small, 0, 0, cv::INTER_AREA);
+  }
+  const int r = std::max(1, s.refine_radius / sub);
+  const cv::Size box(2 * r + 1, 2 * r + 1);
+  const auto mean = [&](const cv::Mat& m) {
+    cv::Mat out;
+    cv::boxFilter(m, out, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+    return out;
+  };
+  const cv::Mat mean_i = mean(guide_s), mean_p = mean(t_s);
+  const cv::Mat corr_ii = mean(guide_s.mul(guide_s)), corr_ip = mean(guide_s.mul(t_s));
+  const cv::Mat var_i = corr_ii - mean_i.mul(mean_i);
+  const cv::Mat cov_ip = corr_ip - mean_i.mul(mean_p);
+  cv::Mat a, b;
+  // var_i may be a hair below 0 in float: max() keeps the denominator >= eps.
+  cv::divide(cov_ip, cv::max(var_i, 0.0) + s.refine_eps, a);
+  b = mean_p - a.mul(mean_i);
+  cv::Mat mean_a = mean(a), mean_b = mean(b);
+  if (sub > 1) {
+    cv::resize(mean_a, mean_a, bgr.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(mean_b, mean_b, bgr.size(), 0, 0, cv::INTER_LINEAR);
+  }
+  return mean_a.mul(guide) + mean_b;
+}
+
+void recover(const cv::Mat& bgr, const cv::Mat& t, const cv::Vec3d& background, const DcpSettings& s,
+             cv::Mat& dst, DcpReport* report) {
+  require_bgr8(bgr, "recover");
+  require(t.type() == CV_32FC1 && t.size() == bgr.size(), "recover", "t must be CV_32F with the image's size");
+  const float b[3] = {static_cast<float>(background[0]), static_cast<float>(background[1]),
+                      static_cast<float>(background[2])};
+  const float t0 = static_cast<float>(s.t0);
+  cv::Mat restored(bgr.size(), CV_8UC3);
+  double t_sum = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    const float* tp = t.ptr<float>(y);
+    uint8_t* d = restored.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3, d += 3) {
+      float tx = tp[x];
+      if (!(tx >= t0)) tx = t0;  // also catches NaN
+      if (tx > 1.0f) tx = 1.0f;
+      t_sum += tx;
+      const float inv = 1.0f / tx;
+      for (int c = 0; c < 3; ++c) d[c] = cv::saturate_cast<uint8_t>((p[c] - b[c]) * inv + b[c]);  // eq. (10)
+    }
+  }
+  if (report != nullptr) report->mean_transmission = t_sum / static_cast<double>(bgr.total());
+  if (s.clarity > 0.0) {
+    // Clarity: unsharp masking of the restored image, E + clarity (E - G_sigma * E).
+    cv::Mat blurred;
+    cv::GaussianBlur(restored, blurred, cv::Size(0, 0), s.clarity_sigma, s.clarity_sigma, cv::BORDER_REPLICATE);
+    cv::addWeighted(restored, 1.0 + s.clarity, blurred, -s.clarity, 0.0, dst);
+  } else {
+    restored.copyTo(dst);
+  }
+}
+
+void dcp_uti(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report) {
+  require_bgr8(bgr, "dcp_uti");
+  require(bgr.cols >= 2 && bgr.rows >= 2, "dcp_uti",
+          "image " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " is too small (needs 2x2)");
+  check_settings(s, "dcp_uti");
+  DcpReport local;
+  DcpReport& r = report != nullptr ? *report : local;
+  const cv::Mat dark = dark_channel(bgr, s.patch_size);
+  const cv::Vec3d b = estimate_background(bgr, dark, s, &r);
+  cv::Mat t = raw_transmission(bgr, b, s);
+  if (s.refine) t = refine_transmission(bgr, t, s);
+  recover(bgr, t, b, s, dst, &r);
+}
+
+}  // namespace aie::dcp_uti

@@ -1,0 +1,103 @@
+#include "fusion_strategy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace aie::fusion {
+
+double ramp(double v, double lo, double hi) {
+  if (hi <= lo) return v >= hi ? 1.0 : 0.0;
+  return std::clamp((v - lo) / (hi - lo), 0.0, 1.0);
+}
+
+namespace {
+
+void add_number(aie::v1::Step& s, const std::string& name, double v) {
+  auto* p = s.add_params();
+  p->set_name(name);
+  p->set_number(v);
+}
+
+void add_integer(aie::v1::Step& s, const std::string& name, int64_t v) {
+  auto* p = s.add_params();
+  p->set_name(name);
+  p->set_integer(v);
+}
+
+// Darker frames get a higher clip threshold on all three channels and a
+// finer grid (more local contrast); brighter ones the opposite, to keep
+// noise down (section 4.4).
+aie::v1::Step lowlight_step(const StrategyConfig& c, double brightness, std::ostringstream& why) {
+  const double lit = ramp(brightness, c.brightness_dark, c.brightness_bright);  // 0 dark .. 1 bright
+  const double beta = c.beta_max - lit * (c.beta_max - c.beta_min);
+  const int grid = static_cast<int>(std::lround(c.grid_max - lit * (c.grid_max - c.grid_min)));
+  aie::v1::Step s;
+  s.set_plugin(c.lowlight_enhancer);
+  for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, beta);
+  add_integer(s, "grid_cols", grid);
+  add_integer(s, "grid_rows", grid);
+  why << "brightness " << brightness << " -> beta " << beta << ", grid " << grid << "x" << grid;
+  return s;
+}
+
+// Blurrier frames (low UISM) get more haze removed and more detail gain;
+// sharp ones keep more of the image (section 4.4).
+aie::v1::Step turbid_step(const StrategyConfig& c, double uism, std::ostringstream& why) {
+  const double clear = ramp(uism, c.uism_turbid, c.uism_clear);  // 0 turbid .. 1 clear
+  const double omega = c.omega_max - clear * (c.omega_max - c.omega_min);
+  const double clarity = c.clarity_max - clear * (c.clarity_max - c.clarity_min);
+  aie::v1::Step s;
+  s.set_plugin(c.turbid_enhancer);
+  add_number(s, "omega", omega);
+  add_number(s, "clarity", clarity);
+  why << "UISM " << uism << " -> omega " << omega << ", clarity " << clarity;
+  return s;
+}
+
+}  // namespace
+
+void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan) {
+  const std::string& label = a.label();
+  const bool dark = label == "lowlight" || label == "lowlight_turbid";
+  const bool turbid = label == "turbid" || label == "lowlight_turbid";
+  if (!dark && !turbid && label != "normal")
+    throw std::invalid_argument("fusion: unknown label '" + label +
+                                "' (expected normal, lowlight, turbid or lowlight_turbid)");
+  if (dark && !a.metrics().has_brightness())
+    throw std::invalid_argument("fusion: a " + label + " frame needs its average brightness measured");
+  if (turbid && !a.metrics().has_uism())
+    throw std::invalid_argument("fusion: a " + label + " frame needs its UISM measured");
+
+  std::ostringstream why;
+  why << label << ": ";
+  if (!dark && !turbid) {
+    why << "no enhancement";
+  } else if (dark && !turbid) {
+    *plan.add_stages()->mutable_step() = lowlight_step(c, a.metrics().brightness(), why);
+  } else if (turbid && !dark) {
+    *plan.add_stages()->mutable_step() = turbid_step(c, a.metrics().uism(), why);
+  } else if (c.combined == "parallel") {
+    auto* g = plan.add_stages()->mutable_parallel();
+    g->set_method(aie::v1::MAX_CONTRAST);
+    const double darkness = 1.0 - ramp(a.metrics().brightness(), c.brightness_dark, c.brightness_bright);
+    const double turbidity = 1.0 - ramp(a.metrics().uism(), c.uism_turbid, c.uism_clear);
+    auto* b1 = g->add_branches();
+    *b1->add_steps() = lowlight_step(c, a.metrics().brightness(), why);
+    b1->set_weight(0.25 + darkness);
+    why << "; ";
+    auto* b2 = g->add_branches();
+    *b2->add_steps() = turbid_step(c, a.metrics().uism(), why);
+    b2->set_weight(0.25 + turbidity);
+    why << "; parallel, weights " << b1->weight() << "/" << b2->weight();
+  } else {
+    // Serial: lift the veil first, so the equalisation does not amplify it.
+    *plan.add_stages()->mutable_step() = turbid_step(c, a.metrics().uism(), why);
+    why << "; then ";
+    *plan.add_stages()->mutable_step() = lowlight_step(c, a.metrics().brightness(), why);
+  }
+  plan.set_reason(why.str());
+}
+
+}  // namespace aie::fusion

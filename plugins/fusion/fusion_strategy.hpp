@@ -1,0 +1,38 @@
+// The serial-parallel fusion strategy of the paper's section 4.4, as plain
+// C++ (the plugin wrapper is plugin.cpp): from a frame's label and measured
+// brightness / UISM to an enhancement plan with adapted parameters.
+#pragma once
+
+#include <string>
+
+#include "frame.pb.h"
+#include "plan.pb.h"
+
+namespace aie::fusion {
+
+struct StrategyConfig {
+  std::string lowlight_enhancer = "clahe_sub";
+  std::string turbid_enhancer = "dcp_uti";
+  // Brightness (aie::metrics::average_brightness, normal scene ~2.0) between
+  // which the SUB-CLAHE parameters are interpolated.
+  double brightness_dark = 0.2, brightness_bright = 1.2;
+  double beta_min = 0.005, beta_max = 0.03;  // clip factor at bright .. dark
+  int grid_min = 8, grid_max = 16;           // tiles per side at bright .. dark
+  // UISM (FUnIE convention) between which the DCP-UTI parameters are interpolated.
+  double uism_turbid = 1.5, uism_clear = 5.5;
+  double omega_min = 0.80, omega_max = 0.95;      // haze removed at clear .. turbid
+  double clarity_min = 0.2, clarity_max = 1.5;    // detail gain at clear .. turbid
+  // lowlight_turbid: "serial" (turbid enhancer, then low-light enhancer) or
+  // "parallel" (both on the frame, fused by local contrast with weights from
+  // how dark and how turbid it is).
+  std::string combined = "serial";
+};
+
+// 0 at `lo`, 1 at `hi`, clamped.
+double ramp(double v, double lo, double hi);
+
+// Fills `plan`; throws std::invalid_argument for an unknown label or a
+// missing measurement the label needs.
+void plan_frame(const StrategyConfig& cfg, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan);
+
+}  // namespace aie::fusion

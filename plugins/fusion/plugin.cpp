@@ -1,0 +1,66 @@
+// The `fusion` plugin: the paper's serial-parallel fusion strategy behind the ABI.
+#include "aie/sdk/plugin.hpp"
+#include "fusion_strategy.hpp"
+
+namespace {
+
+using aie::sdk::number_param;
+
+class FusionPlugin : public aie::sdk::Fusion {
+ public:
+  static std::vector<aie::v1::ParamSpec> param_specs() {
+    const aie::fusion::StrategyConfig d;
+    return {
+        aie::sdk::text_param("lowlight_enhancer", d.lowlight_enhancer, {}, "enhancer for low light (SUB-CLAHE parameters)"),
+        aie::sdk::text_param("turbid_enhancer", d.turbid_enhancer, {}, "enhancer for turbidity (DCP-UTI parameters)"),
+        number_param("brightness_dark", d.brightness_dark, 0.0, 4.0, "brightness at or under which low-light parameters are strongest"),
+        number_param("brightness_bright", d.brightness_bright, 0.0, 4.0, "brightness at or over which low-light parameters are mildest"),
+        number_param("beta_min", d.beta_min, 0.0, 1.0, "SUB-CLAHE clip factor for the brightest low-light frames"),
+        number_param("beta_max", d.beta_max, 0.0, 1.0, "SUB-CLAHE clip factor for the darkest frames"),
+        aie::sdk::integer_param("grid_min", d.grid_min, 8, 16, "SUB-CLAHE tiles per side for the brightest low-light frames"),
+        aie::sdk::integer_param("grid_max", d.grid_max, 8, 16, "SUB-CLAHE tiles per side for the darkest frames"),
+        number_param("uism_turbid", d.uism_turbid, 0.0, 20.0, "UISM at or under which de-turbidity is strongest"),
+        number_param("uism_clear", d.uism_clear, 0.0, 20.0, "UISM at or over which de-turbidity is mildest"),
+        number_param("omega_min", d.omega_min, 0.5, 1.0, "DCP-UTI omega for the clearest turbid frames"),
+        number_param("omega_max", d.omega_max, 0.5, 1.0, "DCP-UTI omega for the most turbid frames"),
+        number_param("clarity_min", d.clarity_min, 0.0, 3.0, "DCP-UTI clarity for the clearest turbid frames"),
+        number_param("clarity_max", d.clarity_max, 0.0, 3.0, "DCP-UTI clarity for the most turbid frames"),
+        aie::sdk::text_param("combined", d.combined, {"serial", "parallel"},
+                             "lowlight_turbid frames: serial (dehaze, then equalise) or parallel (fused)"),
+    };
+  }
+
+  explicit FusionPlugin(const aie::sdk::Params& p) {
+    cfg_.lowlight_enhancer = p.text("lowlight_enhancer");
+    cfg_.turbid_enhancer = p.text("turbid_enhancer");
+    cfg_.brightness_dark = p.number("brightness_dark");
+    cfg_.brightness_bright = p.number("brightness_bright");
+    cfg_.beta_min = p.number("beta_min");
+    cfg_.beta_max = p.number("beta_max");
+    cfg_.grid_min = static_cast<int>(p.integer("grid_min"));
+    cfg_.grid_max = static_cast<int>(p.integer("grid_max"));
+    cfg_.uism_turbid = p.number("uism_turbid");
+    cfg_.uism_clear = p.number("uism_clear");
+    cfg_.omega_min = p.number("omega_min");
+    cfg_.omega_max = p.number("omega_max");
+    cfg_.clarity_min = p.number("clarity_min");
+    cfg_.clarity_max = p.number("clarity_max");
+    cfg_.combined = p.text("combined");
+    if (cfg_.brightness_bright <= cfg_.brightness_dark)
+      throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: brightness_bright must exceed brightness_dark", "brightness_bright");
+    if (cfg_.uism_clear <= cfg_.uism_turbid)
+      throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: uism_clear must exceed uism_turbid", "uism_clear");
+  }
+
+  void plan(const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan) override {
+    aie::fusion::plan_frame(cfg_, a, plan);
+  }
+
+ private:
+  aie::fusion::StrategyConfig cfg_;
+};
+
+}  // namespace
+
+AIE_FUSION_PLUGIN(FusionPlugin, "fusion", "1.0.0",
+                  "serial-parallel fusion strategy: label + brightness + UISM -> SUB-CLAHE / DCP-UTI plan")

@@ -1,0 +1,2 @@
+aie_add_test(test_fusion_plugin SOURCES test_fusion_plugin.cpp LIBS aie_host_core)
+add_dependencies(test_fusion_plugin fusion clahe_sub dcp_uti)

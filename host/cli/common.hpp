@@ -33,3 +33,14 @@ aie::v1::Param parse_param_assignment(const std::string& kv);
 std::string params_json(const aie::v1::ParamSet& params);
 
 }  // namespace aie::cli
+
+namespace aie::cli {
+
+// A file, or every image file (png, jpg, jpeg, bmp, tif, tiff) of a directory,
+// sorted by name. Throws std::runtime_error naming the path when it does not exist.
+std::vector<std::string> list_image_files(const std::string& path, bool recursive = false);
+
+// True when stderr is a terminal (progress lines go there, unless --quiet).
+bool stderr_is_terminal();
+
+}  // namespace aie::cli

@@ -1,0 +1,153 @@
+// The `aquavisnet` classifier plugin: runs an AquaVisNet ONNX model with
+// OpenCV's DNN module (no libtorch at run time) and returns the label and
+// the four class probabilities, optionally every Nth frame and smoothed.
+#include <dlfcn.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/dnn.hpp>
+
+#include "aie/aquavisnet/model.hpp"
+#include "aie/aquavisnet/smoothing.hpp"
+#include "aie/sdk/opencv.hpp"
+#include "aie/sdk/plugin.hpp"
+
+namespace fs = std::filesystem;
+using aie::sdk::ParamError;
+
+namespace {
+
+constexpr const char* kShippedModel = "aquavisnet.onnx";
+
+// The folder this plugin file was loaded from.
+fs::path plugin_dir() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<const void*>(&plugin_dir), &info) == 0 || info.dli_fname == nullptr) return {};
+  return fs::path(info.dli_fname).parent_path();
+}
+
+// Search order (README): an absolute path as given; a relative path against
+// the current directory, then against <plugin dir>/models/. Empty = the
+// shipped model, <plugin dir>/models/aquavisnet.onnx.
+fs::path resolve_model(const std::string& given) {
+  const fs::path models = plugin_dir() / "models";
+  std::vector<fs::path> tried;
+  if (given.empty()) {
+    tried.push_back(models / kShippedModel);
+  } else if (fs::path(given).is_absolute()) {
+    tried.push_back(given);
+  } else {
+    tried.push_back(fs::current_path() / given);
+    tried.push_back(models / given);
+  }
+  for (const auto& p : tried) {
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) return p;
+  }
+  std::string list;
+  for (const auto& p : tried) list += (list.empty() ? "" : ", ") + p.string();
+  throw ParamError(ParamError::Kind::Range, "aquavisnet: model file not found (tried " + list + ")");
+}
+
+// Loads the model and proves it is an AquaVisNet: takes 1x3x128x128, gives
+// four probabilities. Anything else is refused with the reason.
+cv::dnn::Net load_checked(const fs::path& path) {
+  cv::dnn::Net net;
+  try {
+    net = cv::dnn::readNetFromONNX(path.string());
+  } catch (const cv::Exception& e) {
+    throw ParamError(ParamError::Kind::Range,
+                     "aquavisnet: '" + path.string() + "' is not a readable ONNX model: " + e.err);
+  }
+  if (net.empty()) throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() + "' holds an empty network");
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  const int shape[] = {1, aie::aquavisnet::kInputChannels, aie::aquavisnet::kInputSize, aie::aquavisnet::kInputSize};
+  cv::Mat probe(4, shape, CV_32F, cv::Scalar(0.5));
+  cv::Mat out;
+  try {
+    net.setInput(probe);
+    out = net.forward();
+  } catch (const cv::Exception& e) {
+    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
+                                                  "' does not run on a 1x3x128x128 input (AquaVisNet's input): " + e.err);
+  }
+  if (out.total() != static_cast<size_t>(aie::aquavisnet::kNumClasses) || out.depth() != CV_32F)
+    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() + "' outputs " +
+                                                  std::to_string(out.total()) + " values; AquaVisNet outputs 4 class probabilities");
+  double sum = 0.0;
+  for (int i = 0; i < aie::aquavisnet::kNumClasses; ++i) {
+    const float v = out.ptr<float>()[i];
+    if (!std::isfinite(v) || v < 0.0f || v > 1.0f)
+      throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
+                                                    "' does not output probabilities (missing Softmax?)");
+    sum += v;
+  }
+  if (std::fabs(sum - 1.0) > 1e-3)
+    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
+                                                  "' outputs values that do not sum to 1 (missing Softmax?)");
+  return net;
+}
+
+class AquaVisNet : public aie::sdk::Classifier {
+ public:
+  static std::vector<aie::v1::ParamSpec> param_specs() {
+    return {
+        aie::sdk::text_param("model", "", {},
+                             "ONNX model; empty = the shipped model next to the plugin (models/aquavisnet.onnx); "
+                             "a relative path is tried against the current directory, then <plugin dir>/models/"),
+        aie::sdk::integer_param("every_n", 1, 1, 1000,
+                                "run the network on every Nth frame and hold the label in between", "frames"),
+        aie::sdk::integer_param("window", 3, 1, 100,
+                                "temporal smoothing: average the probabilities of the last N network runs", "runs"),
+        aie::sdk::number_param("hysteresis", 0.1, 0.0, 1.0,
+                               "switch the held label only when another class leads it by this much in the average"),
+    };
+  }
+
+  explicit AquaVisNet(const aie::sdk::Params& p)
+      : model_path_(resolve_model(p.text("model"))),
+        net_(load_checked(model_path_)),
+        every_n_(p.integer("every_n")),
+        smoother_(static_cast<int>(p.integer("window")), p.number("hysteresis")) {}
+
+  void classify(const aie_image& in, aie::v1::ClassifierResult& result) override {
+    const bool run = smoother_.empty() || frame_ % every_n_ == 0;
+    ++frame_;
+    if (run) {
+      aie::aquavisnet::preprocess(aie::sdk::as_mat(in), blob_);
+      net_.setInput(blob_);
+      const cv::Mat out = net_.forward();
+      aie::aquavisnet::Probabilities p{};
+      for (int c = 0; c < aie::aquavisnet::kNumClasses; ++c) {
+        const float v = out.ptr<float>()[c];
+        if (!std::isfinite(v)) throw std::runtime_error("aquavisnet: the model produced a non-finite probability");
+        p[c] = v;
+      }
+      smoother_.add(p);
+    }
+    result.set_label(aie::aquavisnet::labels()[smoother_.label()]);
+    result.set_fresh(run);
+    for (int c = 0; c < aie::aquavisnet::kNumClasses; ++c) {
+      auto* cp = result.add_probabilities();
+      cp->set_label(aie::aquavisnet::labels()[c]);
+      cp->set_probability(smoother_.probabilities()[c]);
+    }
+  }
+
+ private:
+  fs::path model_path_;
+  cv::dnn::Net net_;
+  int64_t every_n_;
+  aie::aquavisnet::LabelSmoother smoother_;
+  int64_t frame_ = 0;
+  cv::Mat blob_;
+};
+
+}  // namespace
+
+AIE_CLASSIFIER_PLUGIN(AquaVisNet, "aquavisnet", "1.0.0",
+                      "AquaVisNet environment classifier (normal, lowlight, turbid, lowlight_turbid), ONNX via OpenCV DNN")

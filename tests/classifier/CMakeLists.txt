@@ -1,0 +1,25 @@
+# AquaVisNet classifier tests (issue 6). The training test is built only
+# with libtorch.
+aie_add_test(test_aquavisnet_model
+  SOURCES test_aquavisnet_model.cpp
+  LIBS aie_aquavisnet_core opencv_dnn opencv_imgcodecs)
+
+aie_add_test(test_aquavisnet_plugin
+  SOURCES test_aquavisnet_plugin.cpp
+  LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS})
+add_dependencies(test_aquavisnet_plugin aquavisnet)
+
+if(TARGET aie_aquavisnet_train)
+  aie_add_test(test_aquavisnet_train
+    SOURCES test_aquavisnet_train.cpp
+    LIBS aie_aquavisnet_train AIE::plugin_sdk Boost::filesystem opencv_dnn opencv_imgcodecs ${CMAKE_DL_LIBS})
+  add_dependencies(test_aquavisnet_train aquavisnet)
+endif()
+
+if(TARGET benchmark::benchmark)
+  add_executable(bench_aquavisnet bench_aquavisnet.cpp)
+  target_link_libraries(bench_aquavisnet PRIVATE aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem
+    benchmark::benchmark opencv_dnn ${CMAKE_DL_LIBS})
+  target_compile_definitions(bench_aquavisnet PRIVATE AIE_PLUGIN_DIR="${AIE_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(bench_aquavisnet aquavisnet)
+endif()

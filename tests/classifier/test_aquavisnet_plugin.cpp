@@ -1,0 +1,163 @@
+// The aquavisnet plugin loaded as a host would load it: parameters, model
+// search, refusal of wrong or corrupt models, every-Nth-frame and smoothing,
+// and the shipped model on images of known class.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "aie/aquavisnet/model.hpp"
+#include "aie/aquavisnet/onnx_io.hpp"
+#include "plugin.pb.h"
+#include "plugin_loader.hpp"
+#include "test_images.hpp"
+
+namespace fs = std::filesystem;
+using namespace aie::test;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("aie_classifier_plugin_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+const fs::path kShipped = fs::path(AIE_PLUGIN_DIR) / "models" / "aquavisnet.onnx";
+
+double sum_of(const aie::v1::ClassifierResult& r) {
+  double s = 0;
+  for (const auto& p : r.probabilities()) s += p.probability();
+  return s;
+}
+
+}  // namespace
+
+TEST(AquaVisNetPlugin, DescribesItselfAsTheAquavisnetClassifier) {
+  const aie_plugin& p = aquavisnet_plugin();
+  EXPECT_EQ(p.kind, AIE_KIND_CLASSIFIER);
+  EXPECT_STREQ(p.name, "aquavisnet");
+  aie_blob blob{};
+  ASSERT_EQ(p.describe(&blob), AIE_OK);
+  aie::v1::PluginDescriptor d;
+  ASSERT_TRUE(d.ParseFromArray(blob.data, static_cast<int>(blob.size)));
+  std::vector<std::string> names;
+  for (const auto& s : d.params()) names.push_back(s.name());
+  EXPECT_EQ(names, (std::vector<std::string>{"model", "every_n", "window", "hysteresis"}));
+}
+
+TEST(AquaVisNetPlugin, RunsAnExportedModelAndReturnsFourProbabilities) {
+  const fs::path dir = temp_dir("run");
+  aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(11), (dir / "m.onnx").string());
+  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string()), integer("window", 1),
+                                       number("hysteresis", 0.0)}));
+  ASSERT_TRUE(inst.ok()) << inst.created().error;
+  const auto r = inst.classify(synthetic_scene(2, {640, 480}));
+  ASSERT_EQ(r.probabilities_size(), 4);
+  for (int c = 0; c < 4; ++c) EXPECT_EQ(r.probabilities(c).label(), aie::aquavisnet::labels()[c]);
+  EXPECT_NEAR(sum_of(r), 1.0, 1e-5);
+  EXPECT_TRUE(r.fresh());
+  EXPECT_GE(aie::aquavisnet::label_index(r.label()), 0);
+  fs::remove_all(dir);
+}
+
+TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
+  const fs::path dir = temp_dir("refuse");
+  {
+    AquaVisNetInstance missing(params_with({text("model", (dir / "none.onnx").string())}));
+    EXPECT_FALSE(missing.ok());
+    EXPECT_EQ(missing.created().status, AIE_ERR_OUT_OF_RANGE);
+    EXPECT_NE(missing.created().error.find("none.onnx"), std::string::npos) << missing.created().error;
+  }
+  {
+    std::ofstream(dir / "junk.onnx") << "not a model";
+    AquaVisNetInstance junk(params_with({text("model", (dir / "junk.onnx").string())}));
+    EXPECT_FALSE(junk.ok());
+    EXPECT_NE(junk.created().error.find("not a readable ONNX model"), std::string::npos) << junk.created().error;
+  }
+  {
+    // Truncated: the first half of a real export.
+    const std::string bytes = aie::aquavisnet::onnx_model_bytes(aie::aquavisnet::random_weights(2));
+    std::ofstream(dir / "cut.onnx", std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+    AquaVisNetInstance cut(params_with({text("model", (dir / "cut.onnx").string())}));
+    EXPECT_FALSE(cut.ok());
+    EXPECT_FALSE(cut.created().error.empty());
+  }
+  {
+    // A valid ONNX graph that is not AquaVisNet: wrong input and output.
+    const std::string probe = aie::aquavisnet::maxpool_probe_bytes(61, false);
+    std::ofstream(dir / "pool.onnx", std::ios::binary).write(probe.data(), static_cast<std::streamsize>(probe.size()));
+    AquaVisNetInstance pool(params_with({text("model", (dir / "pool.onnx").string())}));
+    EXPECT_FALSE(pool.ok());
+    EXPECT_NE(pool.created().error.find("pool.onnx"), std::string::npos) << pool.created().error;
+  }
+  {
+    AquaVisNetInstance bad_n(params_with({text("model", (dir / "none.onnx").string()), integer("every_n", 0)}));
+    EXPECT_EQ(bad_n.created().status, AIE_ERR_OUT_OF_RANGE);
+    EXPECT_NE(bad_n.created().error.find("every_n"), std::string::npos) << bad_n.created().error;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(AquaVisNetPlugin, EveryNthFrameRunsTheNetworkAndHoldsTheLabelBetween) {
+  const fs::path dir = temp_dir("every_n");
+  aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(5), (dir / "m.onnx").string());
+  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string()), integer("every_n", 3)}));
+  ASSERT_TRUE(inst.ok()) << inst.created().error;
+  std::vector<bool> fresh;
+  for (int i = 0; i < 7; ++i) fresh.push_back(inst.classify(synthetic_scene(static_cast<uint64_t>(i))).fresh());
+  EXPECT_EQ(fresh, (std::vector<bool>{true, false, false, true, false, false, true}));
+  fs::remove_all(dir);
+}
+
+TEST(AquaVisNetPlugin, RefusesImagesThatAreNotBgr) {
+  const fs::path dir = temp_dir("gray");
+  aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(5), (dir / "m.onnx").string());
+  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string())}));
+  ASSERT_TRUE(inst.ok());
+  EXPECT_THROW(inst.classify(cv::Mat(48, 64, CV_8UC1, cv::Scalar(3))), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+// The shipped model, found with no configuration, on scenes degraded by the
+// tests' own water model (not the simulator's): it has to carry over.
+TEST(AquaVisNetShippedModel, IsFoundNextToThePluginAndLabelsKnownImages) {
+  ASSERT_TRUE(fs::exists(kShipped)) << kShipped << " missing: the build copies plugins/aquavisnet/models/aquavisnet.onnx";
+  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0)}));
+  ASSERT_TRUE(inst.ok()) << inst.created().error;
+  int correct = 0, total = 0;
+  for (uint64_t seed = 100; seed < 105; ++seed) {
+    const cv::Mat scene = synthetic_scene(seed, {640, 480});
+    for (const auto& label : aie::aquavisnet::labels()) {
+      const auto r = inst.classify(degrade(scene, label, seed));
+      EXPECT_NEAR(sum_of(r), 1.0, 1e-5);
+      correct += r.label() == label;
+      ++total;
+    }
+  }
+  EXPECT_GE(correct, total * 9 / 10) << correct << " of " << total;
+}
+
+TEST(AquaVisNetShippedModel, LabelsDegradedRealImages) {
+  const fs::path real = fs::path(AIE_SHARED_DATA_DIR) / "underwater" / "EUVP_test" / "GTr_A";
+  if (!fs::is_directory(real)) GTEST_SKIP() << "shared data not found at " << real << " (AIE_SHARED_DATA_DIR)";
+  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0)}));
+  ASSERT_TRUE(inst.ok()) << inst.created().error;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(real)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  int correct = 0, total = 0;
+  for (size_t i = 0; i < files.size() && i < 8; ++i) {
+    const cv::Mat img = cv::imread(files[i].string(), cv::IMREAD_COLOR);
+    if (img.empty()) continue;
+    for (const char* label : {"lowlight", "turbid", "lowlight_turbid"}) {
+      correct += inst.classify(degrade(img, label, i)).label() == label;
+      ++total;
+    }
+  }
+  ASSERT_GT(total, 0);
+  EXPECT_GE(correct, total * 3 / 4) << correct << " of " << total;
+}

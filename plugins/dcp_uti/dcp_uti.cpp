@@ -151,48 +151,27 @@ cv::Vec3d estimate_background(const cv::Mat& bgr, const cv::Mat& dark, const Dcp
   return b;
 }
 
-cv::Mat raw_transmission(const cv::Mat& bgr, const cv::Vec3d& background, const DcpSettings& s) {
-  require_bgr8(bgr, "raw_transmission");
-  // U^c / B^c through a table per channel, in 1/255 steps and capped at 1
-  // (brighter than B means no haze there; t is floored at t0 later anyway).
-  // B^c is at least 1 so a black channel of B cannot divide by zero.
-  uint8_t norm[3][256];
-  for (int c = 0; c < 3; ++c) {
-    const double bc = std::max(background[c], 1.0);
-    for (int v = 0; v < 256; ++v) norm[c][v] = cv::saturate_cast<uint8_t>(255.0 * std::min(1.0, v / bc));
-  }
-  cv::Mat min_norm(bgr.size(), CV_8UC1);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const uint8_t* p = bgr.ptr<uint8_t>(y);
-    uint8_t* d = min_norm.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x, p += 3)
-      d[x] = std::min(norm[0][p[0]], std::min(norm[1][p[1]], norm[2][p[2]]));
-  }
-  cv::Mat dark;
-  cv::erode(min_norm, dark, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s.patch_size, s.patch_size)));
-  cv::Mat lut(1, 256, CV_32F);
-  for (int v = 0; v < 256; ++v) lut.at<float>(v) = static_cast<float>(1.0 - s.omega * v / 255.0);
-  cv::Mat t;
-  cv::LUT(dark, lut, t);
-  return t;
-}
+namespace {
 
-cv::Mat refine_transmission(const cv::Mat& bgr, const cv::Mat& t, const DcpSettings& s) {
-  require_bgr8(bgr, "refine_transmission");
-  require(t.type() == CV_32FC1 && t.size() == bgr.size(), "refine_transmission",
-          "t must be CV_32F with the image's size");
-  cv::Mat gray, guide;
-  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-  gray.convertTo(guide, CV_32F, 1.0 / 255.0);
-  // Fast guided filter (He & Sun 2015): coefficients on a subsampled grid,
-  // upsampled and applied to the full-resolution guide.
-  const int sub = std::min({s.refine_subsample, bgr.cols, bgr.rows});
-  cv::Mat guide_s = guide, t_s = t;
+// Fast guided filter (He & Sun 2015) of the transmission, with the gray image
+// as guide: the linear coefficients a, b are found on a grid `sub` times
+// smaller and upsampled; t = a * I + b is then evaluated per pixel by the
+// caller. dark_norm holds min_Omega(min_c U/B) in 1/255 steps.
+void guided_coefficients(const cv::Mat& gray, const cv::Mat& dark_norm, const DcpSettings& s,
+                         cv::Mat& a_full, cv::Mat& b_full) {
+  const int sub = std::max(1, std::min({s.refine_subsample, gray.cols / 2, gray.rows / 2}));
+  const cv::Size small((gray.cols + sub - 1) / sub, (gray.rows + sub - 1) / sub);
+  cv::Mat gray_s, dark_s;
   if (sub > 1) {
-    const cv::Size small((bgr.cols + sub - 1) / sub, (bgr.rows + sub - 1) / sub);
-    cv::resize(guide, guide_s, small, 0, 0, cv::INTER_AREA);
-    cv::resize(t, t_s, small, 0, 0, cv::INTER_AREA);
+    cv::resize(gray, gray_s, small, 0, 0, cv::INTER_AREA);
+    cv::resize(dark_norm, dark_s, small, 0, 0, cv::INTER_AREA);
+  } else {
+    gray_s = gray;
+    dark_s = dark_norm;
   }
+  cv::Mat guide, t;
+  gray_s.convertTo(guide, CV_32F, 1.0 / 255.0);
+  dark_s.convertTo(t, CV_32F, -s.omega / 255.0, 1.0);  // eq. (9), affine so it commutes with the averaging
   const int r = std::max(1, s.refine_radius / sub);
   const cv::Size box(2 * r + 1, 2 * r + 1);
   const auto mean = [&](const cv::Mat& m) {
@@ -200,67 +179,116 @@ cv::Mat refine_transmission(const cv::Mat& bgr, const cv::Mat& t, const DcpSetti
     cv::boxFilter(m, out, CV_32F, box, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
     return out;
   };
-  const cv::Mat mean_i = mean(guide_s), mean_p = mean(t_s);
-  const cv::Mat corr_ii = mean(guide_s.mul(guide_s)), corr_ip = mean(guide_s.mul(t_s));
-  const cv::Mat var_i = corr_ii - mean_i.mul(mean_i);
-  const cv::Mat cov_ip = corr_ip - mean_i.mul(mean_p);
-  cv::Mat a, b;
+  const cv::Mat mean_i = mean(guide), mean_t = mean(t);
+  const cv::Mat var_i = mean(guide.mul(guide)) - mean_i.mul(mean_i);
+  const cv::Mat cov_it = mean(guide.mul(t)) - mean_i.mul(mean_t);
+  cv::Mat a;
   // var_i may be a hair below 0 in float: max() keeps the denominator >= eps.
-  cv::divide(cov_ip, cv::max(var_i, 0.0) + s.refine_eps, a);
-  b = mean_p - a.mul(mean_i);
-  cv::Mat mean_a = mean(a), mean_b = mean(b);
+  cv::divide(cov_it, cv::max(var_i, 0.0) + s.refine_eps, a);
+  const cv::Mat b = mean_t - a.mul(mean_i);
   if (sub > 1) {
-    cv::resize(mean_a, mean_a, bgr.size(), 0, 0, cv::INTER_LINEAR);
-    cv::resize(mean_b, mean_b, bgr.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(mean(a), a_full, gray.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(mean(b), b_full, gray.size(), 0, 0, cv::INTER_LINEAR);
+  } else {
+    a_full = mean(a);
+    b_full = mean(b);
   }
-  return mean_a.mul(guide) + mean_b;
 }
 
-void recover(const cv::Mat& bgr, const cv::Mat& t, const cv::Vec3d& background, const DcpSettings& s,
-             cv::Mat& dst, DcpReport* report) {
-  require_bgr8(bgr, "recover");
-  require(t.type() == CV_32FC1 && t.size() == bgr.size(), "recover", "t must be CV_32F with the image's size");
-  const float b[3] = {static_cast<float>(background[0]), static_cast<float>(background[1]),
-                      static_cast<float>(background[2])};
-  const float t0 = static_cast<float>(s.t0);
-  cv::Mat restored(bgr.size(), CV_8UC3);
-  double t_sum = 0;
+}  // namespace
+
+void DcpUtiProcessor::run(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report) {
+  require_bgr8(bgr, "dcp_uti");
+  require(bgr.cols >= 2 && bgr.rows >= 2, "dcp_uti",
+          "image " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " is too small (needs 2x2)");
+  require(dst.data == nullptr || dst.data != bgr.data, "dcp_uti", "dst must not alias the input");
+  check_settings(s, "dcp_uti");
+  DcpReport local;
+  DcpReport& rep = report != nullptr ? *report : local;
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s.patch_size, s.patch_size));
+
+  // Dark channel and background light.
+  dark_.create(bgr.size(), CV_8UC1);
   for (int y = 0; y < bgr.rows; ++y) {
     const uint8_t* p = bgr.ptr<uint8_t>(y);
-    const float* tp = t.ptr<float>(y);
-    uint8_t* d = restored.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x, p += 3, d += 3) {
-      float tx = tp[x];
+    uint8_t* d = dark_.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3) d[x] = std::min(p[0], std::min(p[1], p[2]));
+  }
+  cv::erode(dark_, dark_, kernel);
+  const cv::Vec3d bl = estimate_background(bgr, dark_, s, &rep);
+
+  // Raw transmission, eq. (9): min_Omega(min_c U^c / B^c) through a table per
+  // channel, in 1/255 steps and capped at 1 (brighter than B means no haze).
+  // B^c is taken as at least 1 so a black channel of B cannot divide by zero.
+  uint8_t norm[3][256];
+  for (int c = 0; c < 3; ++c) {
+    const double bc = std::max(bl[c], 1.0);
+    for (int v = 0; v < 256; ++v) norm[c][v] = cv::saturate_cast<uint8_t>(255.0 * std::min(1.0, v / bc));
+  }
+  min_norm_.create(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    uint8_t* d = min_norm_.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3)
+      d[x] = std::min(norm[0][p[0]], std::min(norm[1][p[1]], norm[2][p[2]]));
+  }
+  cv::erode(min_norm_, dark_norm_, kernel);
+  if (s.refine) {
+    cv::cvtColor(bgr, gray_, cv::COLOR_BGR2GRAY);
+    guided_coefficients(gray_, dark_norm_, s, a_full_, b_full_);
+  }
+
+  // Recovery, eq. (10), with t clamped to [t0, 1].
+  const float b[3] = {static_cast<float>(bl[0]), static_cast<float>(bl[1]), static_cast<float>(bl[2])};
+  const float t0 = static_cast<float>(s.t0), omega_step = static_cast<float>(s.omega / 255.0);
+  cv::Mat& restored = s.clarity > 0.0 ? restored_ : dst;
+  restored.create(bgr.size(), CV_8UC3);
+  double t_sum = 0;
+  std::vector<float> t_row(bgr.cols);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    if (s.refine) {
+      const float* a = a_full_.ptr<float>(y);
+      const float* bb = b_full_.ptr<float>(y);
+      const uint8_t* g = gray_.ptr<uint8_t>(y);
+      for (int x = 0; x < bgr.cols; ++x) t_row[x] = a[x] * (g[x] * (1.0f / 255.0f)) + bb[x];
+    } else {
+      const uint8_t* dn = dark_norm_.ptr<uint8_t>(y);
+      for (int x = 0; x < bgr.cols; ++x) t_row[x] = 1.0f - omega_step * dn[x];
+    }
+    float row_sum = 0;
+    for (int x = 0; x < bgr.cols; ++x) {
+      float tx = t_row[x];
       if (!(tx >= t0)) tx = t0;  // also catches NaN
       if (tx > 1.0f) tx = 1.0f;
-      t_sum += tx;
-      const float inv = 1.0f / tx;
-      for (int c = 0; c < 3; ++c) d[c] = cv::saturate_cast<uint8_t>((p[c] - b[c]) * inv + b[c]);  // eq. (10)
+      t_row[x] = 1.0f / tx;
+      row_sum += tx;
+    }
+    t_sum += row_sum;
+    uint8_t* d = restored.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const float inv = t_row[x];
+      for (int c = 0; c < 3; ++c) {
+        // Clamp, then round half up: branch-free so the loop vectorises.
+        const float v = std::min(std::max((p[3 * x + c] - b[c]) * inv + b[c], 0.0f), 255.0f);
+        d[3 * x + c] = static_cast<uint8_t>(static_cast<int>(v + 0.5f));
+      }
     }
   }
-  if (report != nullptr) report->mean_transmission = t_sum / static_cast<double>(bgr.total());
+  rep.mean_transmission = t_sum / static_cast<double>(bgr.total());
+
   if (s.clarity > 0.0) {
-    // Clarity: unsharp masking of the restored image, E + clarity (E - G_sigma * E).
-    cv::Mat blurred;
-    cv::GaussianBlur(restored, blurred, cv::Size(0, 0), s.clarity_sigma, s.clarity_sigma, cv::BORDER_REPLICATE);
-    cv::addWeighted(restored, 1.0 + s.clarity, blurred, -s.clarity, 0.0, dst);
-  } else {
-    restored.copyTo(dst);
+    // Clarity: unsharp masking of the restored image, E + clarity (E - G_sigma * E),
+    // the kernel cut at +-2 sigma.
+    const int k = 2 * static_cast<int>(std::ceil(2.0 * s.clarity_sigma)) + 1;
+    cv::GaussianBlur(restored_, blurred_, cv::Size(k, k), s.clarity_sigma, s.clarity_sigma, cv::BORDER_REPLICATE);
+    cv::addWeighted(restored_, 1.0 + s.clarity, blurred_, -s.clarity, 0.0, dst);
   }
 }
 
 void dcp_uti(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report) {
-  require_bgr8(bgr, "dcp_uti");
-  require(bgr.cols >= 2 && bgr.rows >= 2, "dcp_uti",
-          "image " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " is too small (needs 2x2)");
-  check_settings(s, "dcp_uti");
-  DcpReport local;
-  DcpReport& r = report != nullptr ? *report : local;
-  const cv::Mat dark = dark_channel(bgr, s.patch_size);
-  const cv::Vec3d b = estimate_background(bgr, dark, s, &r);
-  cv::Mat t = raw_transmission(bgr, b, s);
-  if (s.refine) t = refine_transmission(bgr, t, s);
-  recover(bgr, t, b, s, dst, &r);
+  DcpUtiProcessor processor;
+  processor.run(bgr, dst, s, report);
 }
 
 }  // namespace aie::dcp_uti

@@ -41,18 +41,20 @@ cv::Mat dark_channel(const cv::Mat& bgr, int patch_size);
 cv::Vec3d estimate_background(const cv::Mat& bgr, const cv::Mat& dark, const DcpSettings& s,
                               DcpReport* report = nullptr);
 
-// Equation (9): t~ = 1 - omega * min_Omega(min_c U^c / B^c), CV_32F.
-cv::Mat raw_transmission(const cv::Mat& bgr, const cv::Vec3d& background, const DcpSettings& s);
+// The whole chain, keeping its buffers between frames (one per thread):
+//   dark channel -> B -> raw t (eq. 9, in 1/255 steps) -> guided-filter
+//   refinement on a subsampled grid -> eq. (10) with t in [t0, 1] -> clarity.
+// 8-bit BGR in and out (dst may not alias bgr); throws std::invalid_argument
+// for another type, an image under 2x2, or settings out of range.
+class DcpUtiProcessor {
+ public:
+  void run(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report = nullptr);
 
-// Guided filter of t with the gray image as guide (the fast, subsampled form).
-cv::Mat refine_transmission(const cv::Mat& bgr, const cv::Mat& t, const DcpSettings& s);
+ private:
+  cv::Mat dark_, min_norm_, dark_norm_, gray_, a_full_, b_full_, restored_, blurred_;
+};
 
-// Equation (10) with t clamped to [t0, 1], then the clarity detail gain.
-void recover(const cv::Mat& bgr, const cv::Mat& t, const cv::Vec3d& background, const DcpSettings& s,
-             cv::Mat& dst, DcpReport* report = nullptr);
-
-// The whole chain. 8-bit BGR in and out; throws std::invalid_argument for
-// another type or an image smaller than 2x2 or than the patch.
+// One-shot form of DcpUtiProcessor::run.
 void dcp_uti(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report = nullptr);
 
 }  // namespace aie::dcp_uti

@@ -65,9 +65,11 @@ class DcpUtiEnhancer : public aie::sdk::Enhancer {
     const cv::Mat src = aie::sdk::as_mat(in);
     cv::Mat dst = aie::sdk::as_mat(out);
     aie::dcp_uti::DcpReport r;
-    cv::Mat result;
-    aie::dcp_uti::dcp_uti(src, result, s, &r);
-    result.copyTo(dst);
+    if (dst.data == src.data) {  // in-place call: work on a copy of the input
+      processor_.run(src.clone(), dst, s, &r);
+    } else {
+      processor_.run(src, dst, s, &r);
+    }
     aie::sdk::add_metric(metrics, "background_b", r.background[0]);
     aie::sdk::add_metric(metrics, "background_g", r.background[1]);
     aie::sdk::add_metric(metrics, "background_r", r.background[2]);
@@ -76,6 +78,9 @@ class DcpUtiEnhancer : public aie::sdk::Enhancer {
     aie::sdk::add_metric(metrics, "background_rejected", r.rejected);
     aie::sdk::add_metric(metrics, "background_fallback", r.background_fallback ? 1.0 : 0.0);
   }
+
+ private:
+  aie::dcp_uti::DcpUtiProcessor processor_;  // buffers reused from frame to frame
 };
 
 }  // namespace

@@ -105,49 +105,69 @@ double uicm_unchecked(const cv::Mat& bgr, const UiqmOptions& o) {
   return -0.0268 * mean_norm + 0.1586 * spread;
 }
 
-// EME = 2/(k1 k2) * sum over blocks of log(max/min) of one edge map; blocks
-// with a zero minimum add nothing (as the reference code does).
-double eme(const cv::Mat& edge, int bs) {
-  const int k1 = edge.cols / bs, k2 = edge.rows / bs;
-  double sum = 0.0;
-  for (int by = 0; by < k2; ++by) {
-    for (int bx = 0; bx < k1; ++bx) {
-      float mx = 0.0f, mn = std::numeric_limits<float>::max();
-      for (int y = by * bs; y < (by + 1) * bs; ++y) {
-        const float* row = edge.ptr<float>(y) + bx * bs;
-        for (int x = 0; x < bs; ++x) {
-          mx = std::max(mx, row[x]);
-          mn = std::min(mn, row[x]);
-        }
+// UISM without full-size temporaries. Per channel, FUnIE's edge map is
+// (Sobel magnitude * 255 / max magnitude) * channel, and EME sums
+// log(block max / block min) of it. The global factor 255 / max cancels in
+// every ratio, and squaring is monotonic, so the block extremes are taken on
+// g = (dx^2 + dy^2) * v^2 and log(max/min) = 0.5 log(gmax/gmin): no sqrt, no
+// scaling pass, one sweep over the image. Borders mirror like scipy's
+// 'reflect' (row -1 is row 0). Blocks with a zero minimum add nothing, as in
+// the reference code.
+double uism_unchecked(const cv::Mat& bgr, const UiqmOptions& o) {
+  const int width = bgr.cols, height = bgr.rows, bs = o.block_size;
+  const int k1 = width / bs, k2 = height / bs;
+  // Planar copies (kept per thread, so repeated calls do not allocate).
+  thread_local cv::Mat planes[3];
+  cv::split(bgr, planes);
+  std::vector<float> g(width);
+  std::vector<float> block_max(k1), block_min(k1);
+  double eme_sum[3] = {0, 0, 0};
+  for (int c = 0; c < 3; ++c) {
+    const cv::Mat& plane = planes[c];
+    for (int y = 0; y < k2 * bs; ++y) {
+      const uint8_t* up = plane.ptr<uint8_t>(std::max(y - 1, 0));
+      const uint8_t* mid = plane.ptr<uint8_t>(y);
+      const uint8_t* down = plane.ptr<uint8_t>(std::min(y + 1, height - 1));
+      const auto at = [&](int x) {
+        const int l = std::max(x - 1, 0), r = std::min(x + 1, width - 1);
+        const int dx = (up[r] - up[l]) + 2 * (mid[r] - mid[l]) + (down[r] - down[l]);
+        const int dy = (down[l] + 2 * down[x] + down[r]) - (up[l] + 2 * up[x] + up[r]);
+        const float v = mid[x];
+        return static_cast<float>(dx * dx + dy * dy) * (v * v);
+      };
+      g[0] = at(0);
+      for (int x = 1; x < width - 1; ++x) {  // the hot loop: no clamping, vectorisable
+        const int dx = (up[x + 1] - up[x - 1]) + 2 * (mid[x + 1] - mid[x - 1]) + (down[x + 1] - down[x - 1]);
+        const int dy = (down[x - 1] + 2 * down[x] + down[x + 1]) - (up[x - 1] + 2 * up[x] + up[x + 1]);
+        const float v = mid[x];
+        g[x] = static_cast<float>(dx * dx + dy * dy) * (v * v);
       }
-      if (mn > 0.0f && mx > 0.0f) sum += std::log(static_cast<double>(mx) / mn);
+      if (width > 1) g[width - 1] = at(width - 1);
+      if (y % bs == 0) {
+        std::fill(block_max.begin(), block_max.end(), 0.0f);
+        std::fill(block_min.begin(), block_min.end(), std::numeric_limits<float>::max());
+      }
+      for (int bx = 0; bx < k1; ++bx) {
+        float mx = block_max[bx], mn = block_min[bx];
+        for (int x = bx * bs; x < (bx + 1) * bs; ++x) {
+          mx = std::max(mx, g[x]);
+          mn = std::min(mn, g[x]);
+        }
+        block_max[bx] = mx;
+        block_min[bx] = mn;
+      }
+      if (y % bs == bs - 1)
+        for (int bx = 0; bx < k1; ++bx)
+          if (block_min[bx] > 0.0f && block_max[bx] > 0.0f)
+            eme_sum[c] += 0.5 * std::log(static_cast<double>(block_max[bx]) / block_min[bx]);
     }
   }
-  return 2.0 / (static_cast<double>(k1) * k2) * sum;
-}
-
-double uism_unchecked(const cv::Mat& bgr, const UiqmOptions& o) {
-  cv::Mat channels[3];
-  cv::split(bgr, channels);
-  // lambda for R, G, B; FUnIE's 0.144 for blue is a typo of the paper's 0.114.
+  // lambda for B, G, R; FUnIE's 0.144 for blue is a typo of the paper's 0.114.
   const double lambda_b = o.convention == Convention::kCompatible ? 0.144 : 0.114;
-  const double lambdas[3] = {lambda_b, 0.587, 0.299};  // indexed B, G, R
+  const double lambdas[3] = {lambda_b, 0.587, 0.299};
+  const double block_weight = 2.0 / (static_cast<double>(k1) * k2);
   double total = 0.0;
-  cv::Mat f, dx, dy, mag;
-  for (int c = 0; c < 3; ++c) {
-    channels[c].convertTo(f, CV_32F);
-    // scipy.ndimage.sobel's default border is 'reflect' = OpenCV BORDER_REFLECT.
-    cv::Sobel(f, dx, CV_32F, 1, 0, 3, 1.0, 0.0, cv::BORDER_REFLECT);
-    cv::Sobel(f, dy, CV_32F, 0, 1, 3, 1.0, 0.0, cv::BORDER_REFLECT);
-    cv::magnitude(dx, dy, mag);
-    double max_mag = 0.0;
-    cv::minMaxLoc(mag, nullptr, &max_mag);
-    // A flat channel has no edges: its EME is 0 (the reference code divides by 0 here).
-    if (!(max_mag > 0.0)) continue;
-    // Edge map = (Sobel magnitude scaled to 255 at its maximum) * channel.
-    cv::multiply(mag, f, mag, 255.0 / max_mag);
-    total += lambdas[c] * eme(mag, o.block_size);
-  }
+  for (int c = 0; c < 3; ++c) total += lambdas[c] * block_weight * eme_sum[c];
   return total;
 }
 
@@ -218,40 +238,51 @@ Uiqm uiqm(const cv::Mat& bgr, const UiqmOptions& o) {
 double uciqe(const cv::Mat& bgr, const UciqeOptions& o) {
   require_bgr8(bgr, "uciqe", kMinImageSide);
   // OpenCV 8-bit Lab: L*255/100, a+128, b+128; JOU-UIP divides all three by 255.
-  static const std::vector<double> chroma_of = [] {
-    std::vector<double> t(256 * 256);
-    for (int a = 0; a < 256; ++a)
-      for (int b = 0; b < 256; ++b) t[a * 256 + b] = std::hypot(a / 255.0, b / 255.0);
-    return t;
-  }();
-  cv::Mat lab;
-  cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
-  std::vector<int64_t> hist_ab(256 * 256, 0);
+  // Lab is converted in strips of rows and chroma kept per pixel in a
+  // per-thread buffer, so repeated calls allocate nothing large.
+  constexpr int kStripRows = 16;
+  const int width = bgr.cols;
+  thread_local std::vector<float> chroma;
+  chroma.resize(bgr.total());
+  std::vector<float> lum_row(width);
   std::array<int64_t, 256> hist_l{};
-  double sat_sum = 0.0;
-  for (int y = 0; y < lab.rows; ++y) {
-    const uint8_t* p = lab.ptr<uint8_t>(y);
-    for (int x = 0; x < lab.cols; ++x, p += 3) {
-      const int ab = p[1] * 256 + p[2];
-      ++hist_ab[ab];
-      ++hist_l[p[0]];
-      const double c = chroma_of[ab], l = p[0] / 255.0;
-      const double den = std::sqrt(c * c + l * l);
-      sat_sum += den > 0.0 ? c / den : 0.0;
+  double sat_sum = 0.0, chroma_sum = 0.0;
+  cv::Mat lab;
+  for (int y0 = 0; y0 < bgr.rows; y0 += kStripRows) {
+    const int y1 = std::min(y0 + kStripRows, bgr.rows);
+    cv::cvtColor(bgr.rowRange(y0, y1), lab, cv::COLOR_BGR2Lab);
+    for (int y = 0; y < lab.rows; ++y) {
+      const uint8_t* p = lab.ptr<uint8_t>(y);
+      float* c_row = &chroma[static_cast<size_t>(y0 + y) * width];
+      for (int x = 0; x < width; ++x) ++hist_l[p[3 * x]];
+      float row_sat = 0.0f, row_chroma = 0.0f;
+      for (int x = 0; x < width; ++x) {
+        const float l = p[3 * x] * (1.0f / 255.0f), a = p[3 * x + 1] * (1.0f / 255.0f),
+                    b = p[3 * x + 2] * (1.0f / 255.0f);
+        const float c2 = a * a + b * b;
+        const float c = std::sqrt(c2);
+        c_row[x] = c;
+        row_chroma += c;
+        // a, b carry the +128 offset, so chroma > 0.15 and the division is safe.
+        row_sat += c / std::sqrt(c2 + l * l);
+      }
+      sat_sum += row_sat;
+      chroma_sum += row_chroma;
     }
   }
   const double n = static_cast<double>(bgr.total());
-  double chroma_sum = 0.0;
-  for (size_t i = 0; i < hist_ab.size(); ++i)
-    if (hist_ab[i] != 0) chroma_sum += static_cast<double>(hist_ab[i]) * chroma_of[i];
-  const double chroma_mean = chroma_sum / n;
+  const float chroma_mean = static_cast<float>(chroma_sum / n);
   // JOU-UIP's "sigma_c" is sqrt(mean|1 - (mean(C)/C)^2|), not a standard deviation.
   double spread_sum = 0.0;
-  for (size_t i = 0; i < hist_ab.size(); ++i)
-    if (hist_ab[i] != 0 && chroma_of[i] > 0.0) {
-      const double r = chroma_mean / chroma_of[i];
-      spread_sum += static_cast<double>(hist_ab[i]) * std::fabs(1.0 - r * r);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const float* c_row = &chroma[static_cast<size_t>(y) * width];
+    float row = 0.0f;
+    for (int x = 0; x < width; ++x) {
+      const float r = chroma_mean / c_row[x];
+      row += std::fabs(1.0f - r * r);
     }
+    spread_sum += row;
+  }
   const double sigma_c = std::sqrt(spread_sum / n);
 
   // Luminance contrast between the 1% and 99% points of the cumulative histogram.

@@ -26,7 +26,7 @@ target_include_directories(aie_proto PUBLIC
   $<BUILD_INTERFACE:${AIE_PROTO_OUT}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/aie/proto>)
 target_link_libraries(aie_proto PUBLIC protobuf::libprotobuf)
-set_target_properties(aie_proto PROPERTIES
+set_target_properties(aie_proto PROPERTIES EXPORT_NAME proto
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
@@ -36,6 +36,7 @@ target_include_directories(aie_plugin_sdk INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(aie_plugin_sdk INTERFACE aie_proto)
+set_target_properties(aie_plugin_sdk PROPERTIES EXPORT_NAME plugin_sdk)
 
 install(TARGETS aie_proto aie_plugin_sdk EXPORT AIEPluginAPITargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

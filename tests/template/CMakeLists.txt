@@ -1,0 +1,5 @@
+# Install this build, build examples/enhancer-template against the install
+# with find_package, run its own unit test, then load it through the host.
+add_test(NAME template.out_of_tree_plugin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(template.out_of_tree_plugin PROPERTIES LABELS e2e TIMEOUT 900)

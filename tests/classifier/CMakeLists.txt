@@ -23,3 +23,9 @@ if(TARGET benchmark::benchmark)
   target_compile_definitions(bench_aquavisnet PRIVATE AIE_PLUGIN_DIR="${AIE_PLUGIN_OUTPUT_DIR}")
   add_dependencies(bench_aquavisnet aquavisnet)
 endif()
+
+aie_add_test(test_aquavisnet_real
+  SOURCES test_aquavisnet_real.cpp
+  LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS}
+  LABELS e2e)
+add_dependencies(test_aquavisnet_real aquavisnet)

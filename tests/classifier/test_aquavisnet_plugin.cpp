@@ -140,24 +140,3 @@ TEST(AquaVisNetShippedModel, IsFoundNextToThePluginAndLabelsKnownImages) {
   }
   EXPECT_GE(correct, total * 9 / 10) << correct << " of " << total;
 }
-
-TEST(AquaVisNetShippedModel, LabelsDegradedRealImages) {
-  const fs::path real = fs::path(AIE_SHARED_DATA_DIR) / "underwater" / "EUVP_test" / "GTr_A";
-  if (!fs::is_directory(real)) GTEST_SKIP() << "shared data not found at " << real << " (AIE_SHARED_DATA_DIR)";
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0)}));
-  ASSERT_TRUE(inst.ok()) << inst.created().error;
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(real)) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  int correct = 0, total = 0;
-  for (size_t i = 0; i < files.size() && i < 8; ++i) {
-    const cv::Mat img = cv::imread(files[i].string(), cv::IMREAD_COLOR);
-    if (img.empty()) continue;
-    for (const char* label : {"lowlight", "turbid", "lowlight_turbid"}) {
-      correct += inst.classify(degrade(img, label, i)).label() == label;
-      ++total;
-    }
-  }
-  ASSERT_GT(total, 0);
-  EXPECT_GE(correct, total * 3 / 4) << correct << " of " << total;
-}

@@ -26,20 +26,23 @@ inline cv::Mat synthetic_scene(uint64_t seed, cv::Size size = {320, 240}) {
   return img;
 }
 
-// Known water model: low light scales radiance by `light` and adds a little
-// sensor noise; turbidity blends towards a greenish veiling light with
-// transmission t (I = J t + A (1 - t)).
+// Known water model, its strengths drawn from `seed`: turbidity blends
+// towards a blue-green veiling light A with transmission t in [0.25, 0.5]
+// (I = J t + A (1 - t)); low light scales radiance by a light level in
+// [0.1, 0.3] and adds sensor noise.
 inline cv::Mat degrade(const cv::Mat& bgr, const std::string& label, uint64_t seed = 1) {
+  cv::RNG strength(seed * 7919 + 17);
   cv::Mat f;
   bgr.convertTo(f, CV_32FC3, 1.0 / 255.0);
   const bool turbid = label == "turbid" || label == "lowlight_turbid";
   const bool dark = label == "lowlight" || label == "lowlight_turbid";
   if (turbid) {
-    const double t = 0.35;
-    f = f * t + cv::Scalar(0.62, 0.70, 0.55) * (1.0 - t);
+    const double t = strength.uniform(0.25, 0.5);
+    const double green = strength.uniform(0.0, 1.0);
+    f = f * t + cv::Scalar(0.62 + 0.1 * (1 - green), 0.66 + 0.08 * green, 0.5) * (1.0 - t);
   }
   if (dark) {
-    f = f * 0.18;
+    f = f * strength.uniform(0.1, 0.3);
     cv::Mat n(f.size(), CV_32FC3);
     cv::RNG rng(seed);
     rng.fill(n, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(0.01));

@@ -110,7 +110,7 @@ TEST(Mission, ShippedMissionsParseAndResolveByName) {
     EXPECT_NE(path.find(std::string("config/missions/") + name + ".pbtxt"), std::string::npos) << path;
     auto m = load_mission(name);
     EXPECT_EQ(m.config.name(), name);
-    EXPECT_FALSE(m.camera_path().empty());
-    EXPECT_TRUE(boost::filesystem::exists(m.camera_path())) << m.camera_path();
+    // The shipped missions leave the camera to --camera or the dataset.
+    EXPECT_TRUE(m.camera_path().empty());
   }
 }

@@ -1,0 +1,71 @@
+// Every shipped mission is valid against the plugins this build makes, and
+// the adaptive one runs frames end to end through the real plugins.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "aie/host/enhancement_chain.hpp"
+
+using namespace aie::host;
+
+namespace {
+
+PluginRegistry builtins() { return PluginRegistry::discover({{AIE_PLUGIN_DIR}, false, false}); }
+
+// A textured frame with a colour cast; `gain` scales it (dark) and `veil`
+// blends a bluish background in (turbid), as the water model of eq. (3) does.
+cv::Mat scene(double gain, double veil) {
+  cv::Mat img(240, 320, CV_8UC3);
+  cv::RNG rng(11);
+  cv::Mat noise(img.size(), CV_8UC3);
+  rng.fill(noise, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::GaussianBlur(noise, img, cv::Size(0, 0), 2.0);
+  cv::normalize(img, img, 0, 255, cv::NORM_MINMAX);
+  cv::Mat f;
+  img.convertTo(f, CV_32FC3, 1.0 / 255);
+  f = f * (1.0 - veil) + cv::Scalar(0.75, 0.65, 0.35) * veil;
+  f *= gain;
+  f.convertTo(img, CV_8UC3, 255);
+  return img;
+}
+
+}  // namespace
+
+TEST(ShippedMissions, AllValidateAgainstTheBuiltPlugins) {
+  auto reg = builtins();
+  for (const char* name : {"default", "baseline", "clahe_only", "dcp_only"}) {
+    SCOPED_TRACE(name);
+    auto m = load_mission(name);
+    EXPECT_NO_THROW(validate_mission(m, reg));
+    EXPECT_NO_THROW(EnhancementChain(m, reg));
+  }
+}
+
+TEST(ShippedMissions, FixedMissionsRunTheirEnhancer) {
+  auto reg = builtins();
+  const cv::Mat dark = scene(0.15, 0.0);
+  auto clahe = load_mission("clahe_only");
+  EnhancementChain c(clahe, reg, EnhancementChain::Options{true});
+  auto r = c.process(dark, 0, 0.0);
+  EXPECT_EQ(r.chain, "clahe_sub");
+  EXPECT_GT(cv::mean(r.image)[1], cv::mean(dark)[1] * 1.5);  // visibly brighter
+
+  auto base = load_mission("baseline");
+  EnhancementChain b(base, reg);
+  EXPECT_EQ(cv::norm(b.process(dark, 0, 0.0).image, dark, cv::NORM_INF), 0.0);
+}
+
+TEST(ShippedMissions, DefaultMissionAdaptsTheChainToTheWater) {
+  auto reg = builtins();
+  auto m = load_mission("default");
+  EnhancementChain chain(m, reg, EnhancementChain::Options{true});
+  auto r = chain.process(scene(0.12, 0.0), 0, 0.0);
+  // Whatever the classifier says, the plan must be one the fusion strategy
+  // makes for that label, and measured metrics must reach it.
+  EXPECT_FALSE(r.label.empty());
+  EXPECT_TRUE(r.assessment.metrics().has_brightness());
+  const std::map<std::string, std::string> expected_chain = {
+      {"normal", "none"}, {"lowlight", "clahe_sub"}, {"turbid", "dcp_uti"}, {"lowlight_turbid", "dcp_uti>clahe_sub"}};
+  ASSERT_TRUE(expected_chain.count(r.label)) << r.label;
+  EXPECT_EQ(r.chain, expected_chain.at(r.label)) << r.plan.reason();
+}

@@ -93,33 +93,43 @@ cv::Vec3d estimate_background(const cv::Mat& bgr, const cv::Mat& dark, const Dcp
   // a lamp or a white object fills all of the top 0.1%.
   const int pool_level =
       top_threshold(dark, std::max<int64_t>(1, std::llround(kWaterReferenceFraction * static_cast<double>(n))));
+  // Water colour: the pool's median chromaticity per channel, from
+  // histograms in 1/4096 steps (no sort of the pool).
+  constexpr int kChromaBins = 4096;
   std::vector<Candidate> pool;
-  std::vector<float> chroma[3];
+  pool.reserve(static_cast<size_t>(kWaterReferenceFraction * static_cast<double>(n)) + 64);
+  std::vector<int> chroma_hist(static_cast<size_t>(3) * (kChromaBins + 1), 0);
+  const auto chroma_of = [](const cv::Vec3b& c, int k) {
+    const int sum = c[0] + c[1] + c[2];
+    return sum > 0 ? static_cast<float>(c[k]) / sum : 1.0f / 3.0f;
+  };
   for (int y = 0; y < bgr.rows; ++y) {
     const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
     const uint8_t* d = dark.ptr<uint8_t>(y);
     for (int x = 0; x < bgr.cols; ++x) {
       if (d[x] < pool_level) continue;
-      const int sum = p[x][0] + p[x][1] + p[x][2];
-      pool.push_back({d[x], sum, p[x]});
+      pool.push_back({d[x], p[x][0] + p[x][1] + p[x][2], p[x]});
       for (int k = 0; k < 3; ++k)
-        chroma[k].push_back(sum > 0 ? static_cast<float>(p[x][k]) / sum : 1.0f / 3.0f);
+        ++chroma_hist[k * (kChromaBins + 1) + static_cast<int>(chroma_of(p[x], k) * kChromaBins)];
     }
   }
-  // Water colour: the pool's median chromaticity per channel.
   double water[3];
   for (int k = 0; k < 3; ++k) {
-    std::vector<float> v = chroma[k];
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    water[k] = v[v.size() / 2];
+    const int* h = &chroma_hist[k * (kChromaBins + 1)];
+    const int64_t half = static_cast<int64_t>(pool.size()) / 2;
+    int64_t cum = 0;
+    int bin = 0;
+    while (bin < kChromaBins && cum + h[bin] <= half) cum += h[bin++];
+    water[k] = (bin + 0.5) / kChromaBins;
   }
   // Chromatic consistency: keep the pool pixels whose colour is the water's.
   std::vector<Candidate> consistent;
   if (s.chromatic_check) {
-    for (size_t i = 0; i < pool.size(); ++i) {
+    consistent.reserve(pool.size());
+    for (const auto& c : pool) {
       double dist = 0;
-      for (int k = 0; k < 3; ++k) dist += std::fabs(chroma[k][i] - water[k]);
-      if (dist <= s.chroma_tolerance) consistent.push_back(pool[i]);
+      for (int k = 0; k < 3; ++k) dist += std::fabs(chroma_of(c.colour, k) - water[k]);
+      if (dist <= s.chroma_tolerance) consistent.push_back(c);
     }
   } else {
     consistent = pool;
@@ -207,30 +217,32 @@ void DcpUtiProcessor::run(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s
   DcpReport& rep = report != nullptr ? *report : local;
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(s.patch_size, s.patch_size));
 
+  // Planar copies: every per-pixel loop below then runs on contiguous rows
+  // and vectorises.
+  cv::split(bgr, planes_);
   // Dark channel and background light.
-  dark_.create(bgr.size(), CV_8UC1);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const uint8_t* p = bgr.ptr<uint8_t>(y);
-    uint8_t* d = dark_.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x, p += 3) d[x] = std::min(p[0], std::min(p[1], p[2]));
-  }
+  cv::min(planes_[0], planes_[1], dark_);
+  cv::min(dark_, planes_[2], dark_);
   cv::erode(dark_, dark_, kernel);
   const cv::Vec3d bl = estimate_background(bgr, dark_, s, &rep);
 
   // Raw transmission, eq. (9): min_Omega(min_c U^c / B^c) through a table per
   // channel, in 1/255 steps and capped at 1 (brighter than B means no haze).
   // B^c is taken as at least 1 so a black channel of B cannot divide by zero.
-  uint8_t norm[3][256];
-  for (int c = 0; c < 3; ++c) {
-    const double bc = std::max(bl[c], 1.0);
-    for (int v = 0; v < 256; ++v) norm[c][v] = cv::saturate_cast<uint8_t>(255.0 * std::min(1.0, v / bc));
-  }
+  float scale[3];
+  for (int c = 0; c < 3; ++c) scale[c] = static_cast<float>(255.0 / std::max(bl[c], 1.0));
   min_norm_.create(bgr.size(), CV_8UC1);
   for (int y = 0; y < bgr.rows; ++y) {
-    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    const uint8_t* pb = planes_[0].ptr<uint8_t>(y);
+    const uint8_t* pg = planes_[1].ptr<uint8_t>(y);
+    const uint8_t* pr = planes_[2].ptr<uint8_t>(y);
     uint8_t* d = min_norm_.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x, p += 3)
-      d[x] = std::min(norm[0][p[0]], std::min(norm[1][p[1]], norm[2][p[2]]));
+    const int w = bgr.cols;
+    const float s0 = scale[0], s1 = scale[1], s2 = scale[2];
+    for (int x = 0; x < w; ++x) {
+      const float m = std::min(std::min(pb[x] * s0, pg[x] * s1), std::min(pr[x] * s2, 255.0f));
+      d[x] = static_cast<uint8_t>(static_cast<int>(m + 0.5f));
+    }
   }
   cv::erode(min_norm_, dark_norm_, kernel);
   if (s.refine) {
@@ -241,41 +253,46 @@ void DcpUtiProcessor::run(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s
   // Recovery, eq. (10), with t clamped to [t0, 1].
   const float b[3] = {static_cast<float>(bl[0]), static_cast<float>(bl[1]), static_cast<float>(bl[2])};
   const float t0 = static_cast<float>(s.t0), omega_step = static_cast<float>(s.omega / 255.0);
-  cv::Mat& restored = s.clarity > 0.0 ? restored_ : dst;
-  restored.create(bgr.size(), CV_8UC3);
+  for (auto& o : out_planes_) o.create(bgr.size(), CV_8UC1);
+  // Locals, not members or bgr.cols: the uint8_t stores below may alias any
+  // memory, and the loops vectorise only when nothing needs reloading.
+  const int width = bgr.cols;
+  const bool refine = s.refine;
   double t_sum = 0;
-  std::vector<float> t_row(bgr.cols);
+  std::vector<float> t_buffer(width);
+  float* const inv_t = t_buffer.data();
   for (int y = 0; y < bgr.rows; ++y) {
-    const uint8_t* p = bgr.ptr<uint8_t>(y);
-    if (s.refine) {
+    if (refine) {
       const float* a = a_full_.ptr<float>(y);
       const float* bb = b_full_.ptr<float>(y);
       const uint8_t* g = gray_.ptr<uint8_t>(y);
-      for (int x = 0; x < bgr.cols; ++x) t_row[x] = a[x] * (g[x] * (1.0f / 255.0f)) + bb[x];
+      for (int x = 0; x < width; ++x) inv_t[x] = a[x] * (g[x] * (1.0f / 255.0f)) + bb[x];
     } else {
       const uint8_t* dn = dark_norm_.ptr<uint8_t>(y);
-      for (int x = 0; x < bgr.cols; ++x) t_row[x] = 1.0f - omega_step * dn[x];
+      for (int x = 0; x < width; ++x) inv_t[x] = 1.0f - omega_step * dn[x];
     }
     float row_sum = 0;
-    for (int x = 0; x < bgr.cols; ++x) {
-      float tx = t_row[x];
-      if (!(tx >= t0)) tx = t0;  // also catches NaN
-      if (tx > 1.0f) tx = 1.0f;
-      t_row[x] = 1.0f / tx;
+    for (int x = 0; x < width; ++x) {
+      // max(t0, NaN) is t0 with this operand order, so NaN cannot pass.
+      const float tx = std::min(std::max(t0, inv_t[x]), 1.0f);
+      inv_t[x] = 1.0f / tx;
       row_sum += tx;
     }
     t_sum += row_sum;
-    uint8_t* d = restored.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const float inv = t_row[x];
-      for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3; ++c) {
+      const uint8_t* p = planes_[c].ptr<uint8_t>(y);
+      uint8_t* d = out_planes_[c].ptr<uint8_t>(y);
+      const float bc = b[c];
+      for (int x = 0; x < width; ++x) {
         // Clamp, then round half up: branch-free so the loop vectorises.
-        const float v = std::min(std::max((p[3 * x + c] - b[c]) * inv + b[c], 0.0f), 255.0f);
-        d[3 * x + c] = static_cast<uint8_t>(static_cast<int>(v + 0.5f));
+        const float v = std::min(std::max((p[x] - bc) * inv_t[x] + bc, 0.0f), 255.0f);
+        d[x] = static_cast<uint8_t>(static_cast<int>(v + 0.5f));
       }
     }
   }
   rep.mean_transmission = t_sum / static_cast<double>(bgr.total());
+  cv::Mat& restored = s.clarity > 0.0 ? restored_ : dst;
+  cv::merge(out_planes_, 3, restored);
 
   if (s.clarity > 0.0) {
     // Clarity: unsharp masking of the restored image, E + clarity (E - G_sigma * E),

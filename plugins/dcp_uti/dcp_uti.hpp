@@ -51,6 +51,7 @@ class DcpUtiProcessor {
   void run(const cv::Mat& bgr, cv::Mat& dst, const DcpSettings& s, DcpReport* report = nullptr);
 
  private:
+  cv::Mat planes_[3], out_planes_[3];
   cv::Mat dark_, min_norm_, dark_norm_, gray_, a_full_, b_full_, restored_, blurred_;
 };
 

@@ -19,13 +19,15 @@ Config checked(Config c) {
     throw std::invalid_argument("slam config: init_min_features must be >= init_min_matches");
   if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
+  if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
+    throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");
   if (c.deterministic) c.threaded = false;
   return c;
 }
 
-OrbParams orb_params(const Config& c) {
+OrbParams orb_params(const Config& c, int feature_factor = 1) {
   OrbParams p;
-  p.features = c.features;
+  p.features = c.features * feature_factor;
   p.levels = c.levels;
   p.scale_factor = c.scale_factor;
   p.ini_fast = c.ini_fast;
@@ -41,14 +43,17 @@ struct System::Impl {
         camera(std::make_shared<CameraGeometry>(cam)),
         pyramid(std::make_shared<ScalePyramid>(config.levels, config.scale_factor)),
         extractor(orb_params(config)),
-        local_mapping(config, atlas),
-        tracking(config, atlas, local_mapping, cam.fps) {
+        init_extractor(orb_params(config, config.init_feature_factor)),
+        local_mapping(config, atlas, times),
+        tracking(config, atlas, local_mapping, cam.fps, times) {
     local_mapping.start_thread();
   }
   Config config;
   std::shared_ptr<const CameraGeometry> camera;
   std::shared_ptr<const ScalePyramid> pyramid;
   OrbExtractor extractor;
+  OrbExtractor init_extractor;  // more features while initialising (as ORB-SLAM does)
+  StepTimes times;
   Atlas atlas;
   LocalMapping local_mapping;
   Tracking tracking;
@@ -83,7 +88,11 @@ TrackResult System::track(const cv::Mat& image, double timestamp) {
     gray = image;
 
   auto features = std::make_shared<Features>();
-  s.extractor.extract(gray, features->keypoints, features->descriptors);
+  const OrbExtractor& extractor = s.tracking.initialized() ? s.extractor : s.init_extractor;
+  {
+    ScopedStep step(s.times, "extract_orb");
+    extractor.extract(gray, features->keypoints, features->descriptors);
+  }
   features->undistorted.reserve(features->keypoints.size());
   const bool distorted = s.camera->camera.has_distortion();
   for (const auto& kp : features->keypoints) {
@@ -98,7 +107,10 @@ TrackResult System::track(const cv::Mat& image, double timestamp) {
   frame.camera = s.camera;
   frame.pyramid = s.pyramid;
   frame.features = features;
-  TrackResult result = s.tracking.track(std::move(frame));
+  TrackResult result = [&] {
+    ScopedStep step(s.times, "track_total");
+    return s.tracking.track(std::move(frame));
+  }();
   if (!s.config.threaded) s.local_mapping.process_pending();
   return result;
 }
@@ -152,6 +164,7 @@ Stats System::stats() const {
     st.map_points_culled += map->points_culled;
   }
   st.maps = static_cast<int>(impl_->atlas.maps().size());
+  st.step_times_ms = impl_->times.totals();
   return st;
 }
 

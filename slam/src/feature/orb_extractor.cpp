@@ -88,6 +88,10 @@ std::vector<cv::KeyPoint> quadtree_distribute(const std::vector<cv::KeyPoint>& c
   return result;
 }
 
+namespace {
+std::vector<std::vector<cv::Point>> rotated_patterns(const std::vector<cv::Point>& pattern);
+}  // namespace
+
 OrbExtractor::OrbExtractor(const OrbParams& params) : params_(params) {
   if (params.features < 10) throw std::invalid_argument("ORB: features must be >= 10, got " + std::to_string(params.features));
   if (params.levels < 1 || params.levels > 16) throw std::invalid_argument("ORB: levels must be in [1, 16]");
@@ -113,6 +117,7 @@ OrbExtractor::OrbExtractor(const OrbParams& params) : params_(params) {
   auto sample = [&]() { return std::clamp(static_cast<int>(std::lround(gauss(rng))), -13, 13); };
   for (int i = 0; i < 512; ++i) pattern_.emplace_back(sample(), sample());
   // Circle of radius kHalfPatch for the intensity centroid.
+  rotated_patterns_ = rotated_patterns(pattern_);
   umax_.resize(kHalfPatch + 1);
   for (int v = 0; v <= kHalfPatch; ++v)
     umax_[v] = static_cast<int>(std::floor(std::sqrt(double(kHalfPatch * kHalfPatch - v * v)) + 0.5));
@@ -137,15 +142,25 @@ float intensity_centroid_angle(const cv::Mat& image, cv::Point2f pt, const std::
   return angle;
 }
 
-void compute_descriptor(const cv::Mat& blurred, const cv::KeyPoint& kp_level, const std::vector<cv::Point>& pattern,
-                        uchar* out) {
-  const float a = kp_level.angle * static_cast<float>(CV_PI / 180.0);
-  const float c = std::cos(a), s = std::sin(a);
-  const int cx = cvRound(kp_level.pt.x), cy = cvRound(kp_level.pt.y);
-  auto value = [&](const cv::Point& p) {
-    const int x = cvRound(p.x * c - p.y * s), y = cvRound(p.x * s + p.y * c);
-    return blurred.at<uchar>(cy + y, cx + x);
-  };
+// The pattern rotated to each of kAngleBins orientations (as in the ORB
+// paper's lookup table of steered BRIEF patterns).
+constexpr int kAngleBins = 30;
+std::vector<std::vector<cv::Point>> rotated_patterns(const std::vector<cv::Point>& pattern) {
+  std::vector<std::vector<cv::Point>> out(kAngleBins);
+  for (int b = 0; b < kAngleBins; ++b) {
+    const double a = 2 * CV_PI * b / kAngleBins, c = std::cos(a), s = std::sin(a);
+    for (const cv::Point& p : pattern) out[b].emplace_back(cvRound(p.x * c - p.y * s), cvRound(p.x * s + p.y * c));
+  }
+  return out;
+}
+
+void compute_descriptor(const cv::Mat& blurred, const cv::KeyPoint& kp_level,
+                        const std::vector<std::vector<cv::Point>>& patterns, uchar* out) {
+  const int bin = static_cast<int>(std::lround(kp_level.angle * kAngleBins / 360.0f)) % kAngleBins;
+  const std::vector<cv::Point>& pattern = patterns[bin];
+  const uchar* center = blurred.ptr<uchar>(cvRound(kp_level.pt.y)) + cvRound(kp_level.pt.x);
+  const int step = static_cast<int>(blurred.step);
+  auto value = [&](const cv::Point& p) { return center[p.y * step + p.x]; };
   for (int byte = 0; byte < 32; ++byte) {
     uchar v = 0;
     for (int bit = 0; bit < 8; ++bit) {
@@ -212,7 +227,7 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
       kp.angle = intensity_centroid_angle(level_image, kp.pt, umax_);
       kp.octave = level;
       kp.size = static_cast<float>(kPatchSize * scale_[level]);
-      compute_descriptor(blurred, kp, pattern_, level_desc.ptr<uchar>(static_cast<int>(i)));
+      compute_descriptor(blurred, kp, rotated_patterns_, level_desc.ptr<uchar>(static_cast<int>(i)));
       kp.pt *= static_cast<float>(scale_[level]);
       keypoints.push_back(kp);
     }

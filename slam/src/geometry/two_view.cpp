@@ -287,6 +287,41 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
       }
     }
   }
+  // One refit of each model on all its inliers: the minimal 8-point samples are noisy.
+  auto inlier_points = [&](const std::vector<bool>& mask, std::vector<Eigen::Vector2d>& a, std::vector<Eigen::Vector2d>& b) {
+    a.clear();
+    b.clear();
+    for (size_t i = 0; i < mask.size(); ++i)
+      if (mask[i]) {
+        a.push_back(x1[i]);
+        b.push_back(x2[i]);
+      }
+  };
+  std::vector<Eigen::Vector2d> in1, in2;
+  inlier_points(inliers_h, in1, in2);
+  if (in1.size() >= 8) {
+    const Eigen::Matrix3d H = homography_dlt(in1, in2);
+    if (H.allFinite() && std::abs(H.determinant()) > 1e-12) {
+      const double sh = score_homography(H, x1, x2, inv_sigma2, current);
+      if (sh > best_h) {
+        best_h = sh;
+        H21 = H;
+        inliers_h = current;
+      }
+    }
+  }
+  inlier_points(inliers_f, in1, in2);
+  if (in1.size() >= 8) {
+    const Eigen::Matrix3d F = fundamental_8point(in1, in2);
+    if (F.allFinite()) {
+      const double sf = score_fundamental(F, x1, x2, inv_sigma2, current);
+      if (sf > best_f) {
+        best_f = sf;
+        F21 = F;
+        inliers_f = current;
+      }
+    }
+  }
   result.score_h = best_h;
   result.score_f = best_f;
   if (best_h + best_f <= 0) {

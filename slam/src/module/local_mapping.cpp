@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_matcher.hpp"
@@ -33,8 +35,8 @@ bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers, do
   return considered > 0 && redundant > ratio * considered;
 }
 
-LocalMapping::LocalMapping(const Config& config, Atlas& atlas)
-    : config_(config), atlas_(atlas), threaded_(config.threaded && !config.deterministic) {}
+LocalMapping::LocalMapping(const Config& config, Atlas& atlas, StepTimes& times)
+    : config_(config), atlas_(atlas), times_(times), threaded_(config.threaded && !config.deterministic) {}
 
 LocalMapping::~LocalMapping() { stop(); }
 
@@ -114,14 +116,22 @@ void LocalMapping::process(const Job& job) {
     }
     cull_recent_points(map, kf);
   }
-  create_new_points(map, kf);
+  {
+    ScopedStep step(times_, "lm_create_points");
+    create_new_points(map, kf);
+  }
   const bool more_waiting = threaded_ && queued() > 0;
   if (!more_waiting) {
+    ScopedStep step(times_, "lm_fuse");
     std::lock_guard<std::mutex> lock(map.mutex);
     if (!kf.bad) fuse_with_neighbours(map, kf);
   }
   if (!(threaded_ && queued() > 0)) {
-    local_bundle_adjustment(map, kf);
+    {
+      ScopedStep step(times_, "lm_local_ba");
+      local_bundle_adjustment(map, kf);
+    }
+    ScopedStep step(times_, "lm_cull_keyframes");
     std::lock_guard<std::mutex> lock(map.mutex);
     if (!kf.bad) cull_keyframes(map, kf);
   }
@@ -257,6 +267,9 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
     ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40));
   }
   ba.solve(5, config_.local_ba_iterations);  // without the lock: tracking goes on
+  if (std::getenv("AIE_SLAM_DEBUG"))
+    std::fprintf(stderr, "local BA kf %llu: %zu keyframes %zu points %zu observations\n", (unsigned long long)kf.id,
+                 ba.keyframe_count(), ba.point_count(), ba.observation_count());
   std::lock_guard<std::mutex> lock(map.mutex);
   ba.apply(map);
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/module/local_mapping.hpp"
@@ -30,8 +32,8 @@ const char* to_string(InitFailure reason) {
   return "unknown";
 }
 
-Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps)
-    : config_(config), atlas_(atlas), local_mapping_(local_mapping), initializer_(config) {
+Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times)
+    : config_(config), times_(times), atlas_(atlas), local_mapping_(local_mapping), initializer_(config) {
   max_frames_between_keyframes_ = config.max_frames_between_keyframes > 0
                                       ? config.max_frames_between_keyframes
                                       : std::max(1, static_cast<int>(std::lround(fps > 0 ? fps : 30.0)));
@@ -82,17 +84,29 @@ TrackResult Tracking::track(Frame frame) {
     result.features = static_cast<int>(frame.size());
   } else {
     std::shared_ptr<Map> map = atlas_.active_map();
-    std::unique_lock<std::mutex> lock(map->mutex);
+    std::unique_lock<std::mutex> lock = [&] {
+      ScopedStep step(times_, "track_wait_for_map_lock");
+      return std::unique_lock<std::mutex>(map->mutex);
+    }();
     // The last frame follows its reference keyframe, which local BA may have moved.
     if (last_frame_.reference_keyframe && !last_frame_.reference_keyframe->bad) {
       const Eigen::Isometry3d T_lr = last_frame_.T_cw * last_ref_pose_at_track_.inverse();
       last_frame_.T_cw = T_lr * last_frame_.reference_keyframe->T_cw;
     }
     bool ok = false;
-    if (has_velocity_) ok = track_with_motion_model(frame);
-    if (!ok) ok = track_reference_keyframe(frame);
+    if (has_velocity_) {
+      ScopedStep step(times_, "track_motion_model");
+      ok = track_with_motion_model(frame);
+    }
+    if (!ok) {
+      ScopedStep step(times_, "track_reference_keyframe");
+      ok = track_reference_keyframe(frame);
+    }
     int inliers = 0;
-    if (ok) ok = track_local_map(frame, inliers);
+    if (ok) {
+      ScopedStep step(times_, "track_local_map");
+      ok = track_local_map(frame, inliers);
+    }
     if (ok) {
       velocity_ = frame.T_cw * last_frame_.T_cw.inverse();
       has_velocity_ = true;
@@ -168,6 +182,10 @@ TrackResult Tracking::initialize(Frame& frame) {
   }
   const uint64_t seed = config_.seed + 7919 * init_attempts_++;
   MonocularInitializer::Attempt attempt = initializer_.try_initialize(frame, seed);
+  if (std::getenv("AIE_SLAM_DEBUG"))
+    std::fprintf(stderr, "init frame %llu: %d matches, ok %d reason %s H %d parallax %.2f SH %.0f SF %.0f\n",
+                 (unsigned long long)frame.id, attempt.matches, attempt.ok, to_string(attempt.failure),
+                 attempt.geometry.used_homography, attempt.geometry.parallax_deg, attempt.geometry.score_h, attempt.geometry.score_f);
   if (!attempt.ok) {
     count_failure(attempt.failure);
     if (attempt.failure == InitFailure::TooFewMatches) {
@@ -363,14 +381,23 @@ void Tracking::update_local_map(Frame& frame) {
 }
 
 bool Tracking::track_local_map(Frame& frame, int& inliers) {
-  update_local_map(frame);
+  {
+    ScopedStep step(times_, "update_local_map");
+    update_local_map(frame);
+  }
   for (const auto& mp : frame.map_points) {
     if (!mp) continue;
     ++mp->visible;
     mp->marked_for_tracking = frame.id;  // already matched: the projection search skips it
   }
-  search_by_projection(frame, local_points_, 1.0);
-  optimize_pose(frame);
+  {
+    ScopedStep step(times_, "search_local_points");
+    search_by_projection(frame, local_points_, 1.0);
+  }
+  {
+    ScopedStep step(times_, "optimize_pose");
+    optimize_pose(frame);
+  }
   inliers = 0;
   for (size_t i = 0; i < frame.size(); ++i) {
     const auto& mp = frame.map_points[i];
@@ -387,7 +414,8 @@ bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
   const std::shared_ptr<Map> map = atlas_.active_map();
   const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
   const int reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
-  const bool idle = local_mapping_.idle();
+  const bool idle = config_.threaded ? local_mapping_.idle()
+                                     : frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.synchronous_busy_frames);
   const bool waited_max = frame.id >= last_keyframe_frame_id_ + max_frames_between_keyframes_;
   const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
   const bool few_tracked = inliers < 0.9 * reference_matches && inliers > 15;

@@ -154,7 +154,7 @@ void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t 
   fy_ = keyframe.camera->fy;
   cx_ = keyframe.camera->cx;
   cy_ = keyframe.camera->cy;
-  constexpr int kMaxLocalKeyframes = 20;
+  constexpr int kMaxLocalKeyframes = 12;  // bounds the cost of a local BA
   std::vector<KeyFrame*> local = {&keyframe};
   keyframe.marked_for_local_ba = mark;
   for (KeyFrame* kf : keyframe.best_covisibles(kMaxLocalKeyframes)) {
@@ -260,7 +260,9 @@ void BundleAdjuster::solve(int first_iterations, int second_iterations) {
     for (size_t i = 0; i < poses_.size(); ++i)
       if (pose_used[i] && poses_[i].fixed) problem.SetParameterBlockConstant(poses_[i].params);
     ceres::Solver::Summary summary;
-    ceres::Solve(solver_options(iterations, ceres::SPARSE_SCHUR), &problem, &summary);
+    // Few cameras: the reduced camera system is small and dense.
+    const auto solver = poses_.size() <= 80 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
+    ceres::Solve(solver_options(iterations, solver), &problem, &summary);
   };
   run(first_iterations, true, false);
   classify();

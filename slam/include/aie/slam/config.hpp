@@ -13,6 +13,7 @@ struct Config {
   int ini_fast = 20;  // FAST threshold tried first in every cell
   int min_fast = 7;   // fallback threshold for cells where ini_fast finds nothing
   // Initialisation
+  int init_feature_factor = 3;     // frames before initialisation get this many times the features
   int init_min_features = 100;     // a frame needs this many keypoints to start
   int init_min_matches = 100;      // matches between the two frames
   int init_ransac_iterations = 200;
@@ -22,11 +23,14 @@ struct Config {
   // Tracking
   int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure
   int max_frames_between_keyframes = 0;  // 0: use the camera fps
+  // Synchronous mode has no busy local mapping to pace keyframes; it counts as
+  // busy for this many frames after each keyframe instead.
+  int synchronous_busy_frames = 2;
   // Local mapping
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed
   uint64_t seed = 0;
-  int local_ba_iterations = 10;
+  int local_ba_iterations = 5;  // second pass, after 5 robust iterations
 };
 
 }  // namespace aie::slam

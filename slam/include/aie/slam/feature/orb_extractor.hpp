@@ -35,6 +35,7 @@ class OrbExtractor {
   std::vector<int> features_per_level_;
   std::vector<double> scale_;
   std::vector<cv::Point> pattern_;  // 256 point pairs, stored as 512 points
+  std::vector<std::vector<cv::Point>> rotated_patterns_;
   std::vector<int> umax_;           // half-widths of the circular orientation patch
 };
 

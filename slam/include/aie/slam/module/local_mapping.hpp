@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "aie/slam/config.hpp"
+#include "aie/slam/timing.hpp"
 
 namespace aie::slam {
 
@@ -28,7 +29,7 @@ bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = 3
 
 class LocalMapping {
  public:
-  LocalMapping(const Config& config, Atlas& atlas);
+  LocalMapping(const Config& config, Atlas& atlas, StepTimes& times);
   ~LocalMapping();  // stop()
 
   void start_thread();  // no-op in synchronous mode
@@ -59,6 +60,7 @@ class LocalMapping {
 
   Config config_;
   Atlas& atlas_;
+  StepTimes& times_;
   bool threaded_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;

@@ -12,6 +12,7 @@
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/module/initializer.hpp"
 #include "aie/slam/system.hpp"
+#include "aie/slam/timing.hpp"
 
 namespace aie::slam {
 
@@ -19,9 +20,10 @@ class LocalMapping;
 
 class Tracking {
  public:
-  Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps);
+  Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times);
   // Takes the frame's features; fills result. Locks the active map as needed.
   TrackResult track(Frame frame);
+  bool initialized() const { return state_ == TrackingState::Ok; }
 
   struct FrameRecord {
     double timestamp = 0;
@@ -49,6 +51,7 @@ class Tracking {
   void count_failure(InitFailure reason);
 
   Config config_;
+  StepTimes& times_;
   Atlas& atlas_;
   LocalMapping& local_mapping_;
   int max_frames_between_keyframes_;

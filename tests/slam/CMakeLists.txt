@@ -1,0 +1,21 @@
+# Tests of the SLAM core (slam/).
+if(NOT TARGET aie_slam)
+  return()
+endif()
+
+add_library(aie_slam_testing STATIC synthetic_scene.cpp)
+target_include_directories(aie_slam_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(aie_slam_testing PUBLIC aie_slam aie_camera opencv_core opencv_imgproc Eigen3::Eigen)
+
+aie_add_test(test_slam_unit
+  SOURCES test_orb.cpp test_two_view.cpp test_optimize.cpp test_map.cpp
+  LIBS aie_slam aie_slam_testing)
+
+aie_add_test(test_slam_e2e
+  SOURCES test_system_e2e.cpp
+  LIBS aie_slam aie_slam_testing
+  LABELS e2e)
+
+# bench_slam: the figures against the issue's targets (not a pass/fail test).
+add_executable(bench_slam bench_slam.cpp)
+target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera opencv_imgcodecs Boost::program_options)

@@ -1,0 +1,176 @@
+// bench_slam: runs the SLAM core over a sequence and prints the figures the
+// issue's targets are stated in (init time, tracked fraction, ATE RMS as a
+// share of distance travelled, keyframes, map points, fps, peak RSS).
+//   bench_slam --synthetic 400            the built-in textured room
+//   bench_slam --tum DIR [--camera YAML]  a TUM folder (rgb.txt, groundtruth.txt, camera.yaml)
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include "aie/slam/system.hpp"
+#include "synthetic_scene.hpp"
+
+namespace po = boost::program_options;
+using aie::slam::StampedPose;
+
+namespace {
+
+struct Sequence {
+  std::vector<double> timestamps;
+  std::vector<std::string> images;  // empty for synthetic
+  std::vector<StampedPose> truth;
+};
+
+std::vector<std::vector<std::string>> read_table(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::vector<std::string> fields;
+    std::string f;
+    while (ss >> f) fields.push_back(f);
+    if (!fields.empty()) rows.push_back(fields);
+  }
+  return rows;
+}
+
+Sequence read_tum(const std::string& dir) {
+  Sequence s;
+  int line = 0;
+  for (const auto& r : read_table(dir + "/rgb.txt")) {
+    ++line;
+    if (r.size() < 2) throw std::runtime_error(dir + "/rgb.txt: row " + std::to_string(line) + ": expected 'timestamp path'");
+    s.timestamps.push_back(std::stod(r[0]));
+    s.images.push_back(dir + "/" + r[1]);
+  }
+  if (std::filesystem::exists(dir + "/groundtruth.txt"))
+    for (const auto& r : read_table(dir + "/groundtruth.txt")) {
+      if (r.size() < 8) continue;
+      StampedPose p;
+      p.timestamp = std::stod(r[0]);
+      Eigen::Quaterniond q(std::stod(r[7]), std::stod(r[4]), std::stod(r[5]), std::stod(r[6]));
+      p.T_world_cam.linear() = q.normalized().toRotationMatrix();
+      p.T_world_cam.translation() = Eigen::Vector3d(std::stod(r[1]), std::stod(r[2]), std::stod(r[3]));
+      s.truth.push_back(p);
+    }
+  return s;
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+double path_length(const std::vector<StampedPose>& poses) {
+  double d = 0;
+  for (size_t i = 1; i < poses.size(); ++i) d += (poses[i].T_world_cam.translation() - poses[i - 1].T_world_cam.translation()).norm();
+  return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  po::options_description desc("bench_slam options");
+  int synthetic = 0;
+  std::string tum, camera_file;
+  bool deterministic = false, quiet = false;
+  int features = 1000;
+  desc.add_options()("help", "show this help")("synthetic", po::value(&synthetic), "frames of the built-in room scene")(
+      "tum", po::value(&tum), "TUM folder with rgb.txt (groundtruth.txt and camera.yaml optional)")(
+      "camera", po::value(&camera_file), "ORB-SLAM3 camera YAML (default: DIR/camera.yaml)")(
+      "features", po::value(&features)->default_value(1000), "ORB features per frame")(
+      "deterministic", po::bool_switch(&deterministic), "synchronous local mapping, fixed seed")(
+      "quiet", po::bool_switch(&quiet), "no progress line");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, desc), vm);
+    po::notify(vm);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_slam: " << e.what() << "\n" << desc;
+    return 2;
+  }
+  if (vm.count("help") || (synthetic <= 0 && tum.empty())) {
+    std::cout << desc;
+    return vm.count("help") ? 0 : 2;
+  }
+  try {
+    Sequence seq;
+    aie::camera::PinholeCamera camera = aie::slam::test::test_camera();
+    std::unique_ptr<aie::slam::test::SyntheticRoom> room;
+    if (!tum.empty()) {
+      seq = read_tum(tum);
+      camera = aie::camera::load_camera_yaml(camera_file.empty() ? tum + "/camera.yaml" : camera_file);
+    } else {
+      room = std::make_unique<aie::slam::test::SyntheticRoom>(8, 8, 3, 7);
+      seq.truth = aie::slam::test::circle_trajectory(synthetic, camera.fps, 1.0, 20.0);
+      for (const auto& p : seq.truth) seq.timestamps.push_back(p.timestamp);
+    }
+    aie::slam::Config config;
+    config.features = features;
+    config.deterministic = deterministic;
+    aie::slam::System slam(camera, config);
+    const bool tty = isatty(STDERR_FILENO) && !quiet;
+    double track_seconds = 0;
+    std::vector<double> per_frame_ms;
+    const auto start = std::chrono::steady_clock::now();
+    for (size_t i = 0; i < seq.timestamps.size(); ++i) {
+      cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], cv::IMREAD_GRAYSCALE);
+      if (image.empty()) throw std::runtime_error(seq.images[i] + ": cannot read image");
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = slam.track(image, seq.timestamps[i]);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      per_frame_ms.push_back(ms);
+      track_seconds += ms / 1000.0;
+      if (tty && (i % 10 == 0 || i + 1 == seq.timestamps.size())) {
+        const double fps = (i + 1) / track_seconds;
+        std::fprintf(stderr, "\rframe %zu/%zu  %.1f fps  state %s  inliers %d   ", i + 1, seq.timestamps.size(), fps,
+                     aie::slam::to_string(r.state), r.inliers);
+      }
+    }
+    slam.shutdown();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (tty) std::fprintf(stderr, "\n");
+    const auto stats = slam.stats();
+    const auto traj = slam.trajectory();
+    std::sort(per_frame_ms.begin(), per_frame_ms.end());
+    std::printf("frames               %d\n", stats.frames);
+    std::printf("frames_tracked       %d (%.1f%%)\n", stats.frames_tracked, 100.0 * stats.frames_tracked / std::max(1, stats.frames));
+    std::printf("init_time_s          %.3f\n", stats.init_time_s);
+    std::printf("maps                 %d\n", stats.maps);
+    std::printf("keyframes            %d (culled %d)\n", stats.keyframes, stats.keyframes_culled);
+    std::printf("map_points           %d (culled %d)\n", stats.map_points, stats.map_points_culled);
+    for (const auto& [step, t] : stats.step_times_ms)
+      std::printf("step %-28s %8.1f ms total %6d calls %7.2f ms/call\n", step.c_str(), t.first, t.second, t.first / std::max(1, t.second));
+    for (const auto& [reason, n] : stats.init_failures) std::printf("init_failure %-20s %d\n", reason.c_str(), n);
+    std::printf("track_ms_median      %.1f\n", per_frame_ms[per_frame_ms.size() / 2]);
+    std::printf("track_fps            %.1f (track() calls only; wall incl. rendering %.1f s)\n", stats.frames / track_seconds, wall);
+    std::printf("peak_rss_mb          %.0f\n", peak_rss_mb());
+    if (!seq.truth.empty()) {
+      // The map with the most frames is the one evaluated (part 1 has no merging).
+      std::map<uint64_t, std::vector<StampedPose>> by_map;
+      for (const auto& p : traj) by_map[p.map_id].push_back(p);
+      std::vector<StampedPose> best;
+      for (auto& [id, v] : by_map)
+        if (v.size() > best.size()) best = v;
+      int matched = 0;
+      const double ate = aie::slam::test::ate_rms_sim3(best, seq.truth, &matched);
+      const double length = path_length(seq.truth);
+      std::printf("ate_rms_m            %.4f over %d poses (%.3f%% of %.2f m travelled)\n", ate, matched, 100.0 * ate / length, length);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "bench_slam: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,149 @@
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "aie/slam/module/local_mapping.hpp"
+#include "map_fixture.hpp"
+
+namespace aie::slam {
+namespace {
+
+using test::MapFixture;
+
+// Keyframes 0..n-1 on a row; point i is seen by the keyframes `seen_by(i)` returns.
+struct SmallMap {
+  MapFixture fx;
+  Map map{0};
+  std::vector<std::shared_ptr<KeyFrame>> keyframes;
+  std::vector<std::weak_ptr<MapPoint>> points;
+  SmallMap(int n, int n_points, const std::function<std::vector<int>(int)>& seen_by,
+           const std::function<int(int)>& level_of_keyframe = [](int) { return 0; }) {
+    fx.make_points(n_points);
+    for (int k = 0; k < n; ++k) {
+      keyframes.push_back(std::make_shared<KeyFrame>(k, 0, fx.make_frame(k, test::row_pose(k), 0.0, level_of_keyframe(k))));
+      map.add_keyframe(keyframes.back());
+    }
+    for (int i = 0; i < n_points; ++i) {
+      const std::vector<int> kfs = seen_by(i);
+      auto mp = std::make_shared<MapPoint>(i, 0, fx.world_points[i], keyframes[kfs.front()].get());
+      for (int k : kfs) {
+        keyframes[k]->map_points[i] = mp;
+        mp->add_observation(keyframes[k].get(), i);
+      }
+      mp->update_normal_and_depth();
+      map.add_point(mp);
+      points.push_back(mp);
+    }
+    for (auto& kf : keyframes) kf->update_connections();
+  }
+};
+
+TEST(Map, CovisibilityAndSpanningTreeFollowSharedPoints) {
+  // Points 0..59 seen by 0,1,2; 60..79 by 2,3.
+  SmallMap m(4, 80, [](int i) { return i < 60 ? std::vector<int>{0, 1, 2} : std::vector<int>{2, 3}; });
+  EXPECT_EQ(m.keyframes[1]->covisibility.at(0).second, 60);
+  EXPECT_EQ(m.keyframes[2]->covisibility.at(3).second, 20);
+  EXPECT_EQ(m.keyframes[0]->covisibility.count(3), 0u);
+  EXPECT_EQ(m.keyframes[3]->parent, m.keyframes[2]);
+  EXPECT_EQ(m.keyframes[1]->parent, m.keyframes[0]);
+  const auto best = m.keyframes[2]->best_covisibles(-1);
+  ASSERT_EQ(best.size(), 3u);
+  EXPECT_EQ(best[0]->id, 0u);  // weight 60, tie with 1 broken by id
+  EXPECT_EQ(best[2]->id, 3u);
+}
+
+TEST(Map, ErasingAKeyframeUpdatesEveryReferenceAndFreesIt) {
+  // 0..39: keyframes 1, 2; 40..79: 0, 1, 2, 3; 80..99: 2, 3 (so 3's parent is 2, 2's is 1).
+  SmallMap m(4, 100, [](int i) {
+    if (i < 40) return std::vector<int>{1, 2};
+    if (i < 80) return std::vector<int>{0, 1, 2, 3};
+    return std::vector<int>{2, 3};
+  });
+  std::weak_ptr<KeyFrame> weak = m.keyframes[2];
+  KeyFrame* kf2 = m.keyframes[2].get();
+  ASSERT_EQ(m.keyframes[3]->parent.get(), kf2);
+  m.keyframes[2].reset();
+  m.map.erase_keyframe(kf2);
+  EXPECT_EQ(m.map.keyframes().size(), 3u);
+  EXPECT_EQ(m.map.keyframes_culled, 1);
+  // Points left with one observation are gone, the others lost just that one.
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(m.points[i].expired(), i < 40 || i >= 80) << i;
+  EXPECT_EQ(m.map.points().size(), 40u);
+  for (const auto& [pid, mp] : m.map.points()) {
+    EXPECT_EQ(mp->observations.count(2), 0u);
+    EXPECT_EQ(mp->observations.size(), 3u);
+  }
+  for (const auto& [kid, kf] : m.map.keyframes()) EXPECT_EQ(kf->covisibility.count(2), 0u);
+  // Its child moved to its parent, and the keyframe itself is freed.
+  EXPECT_EQ(m.keyframes[3]->parent, m.keyframes[1]);
+  EXPECT_EQ(m.keyframes[1]->children.count(3), 1u);
+  EXPECT_TRUE(weak.expired());
+}
+
+TEST(Map, TheOriginKeyframeIsNeverErased) {
+  SmallMap m(3, 50, [](int) { return std::vector<int>{0, 1, 2}; });
+  m.map.erase_keyframe(m.keyframes[0].get());
+  EXPECT_FALSE(m.keyframes[0]->bad);
+  EXPECT_EQ(m.map.keyframes().size(), 3u);
+}
+
+TEST(Map, ACulledKeyframeKeepsFollowingItsParent) {
+  SmallMap m(3, 50, [](int) { return std::vector<int>{0, 1, 2}; });
+  auto kf2 = m.keyframes[2];
+  const Eigen::Isometry3d before = kf2->T_cw;
+  ASSERT_EQ(kf2->parent, m.keyframes[0]);
+  m.map.erase_keyframe(kf2.get());
+  EXPECT_TRUE(kf2->pose_cw().isApprox(before));
+  // The parent moves (say, by BA): the culled keyframe moves rigidly with it.
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() = Eigen::Vector3d(0.1, 0, 0);
+  m.keyframes[0]->T_cw = m.keyframes[0]->T_cw * shift;
+  EXPECT_TRUE(kf2->pose_cw().isApprox(before * shift));
+}
+
+TEST(Map, ErasingAPointClearsItsSlotsAndFreesIt) {
+  SmallMap m(3, 10, [](int) { return std::vector<int>{0, 1, 2}; });
+  MapPoint* p = m.points[4].lock().get();
+  m.map.erase_point(p);
+  EXPECT_TRUE(m.points[4].expired());
+  for (const auto& kf : m.keyframes) EXPECT_EQ(kf->map_points[4], nullptr);
+  EXPECT_EQ(m.map.points().size(), 9u);
+}
+
+TEST(Map, ReplacingAPointMergesObservations) {
+  // Point 0 seen by 0, 1; point 1 seen by 2 (and 1 at another keypoint).
+  SmallMap m(3, 2, [](int i) { return i == 0 ? std::vector<int>{0, 1} : std::vector<int>{1, 2}; });
+  auto keep = m.points[0].lock();
+  m.map.replace_point(m.points[1].lock().get(), keep);
+  EXPECT_TRUE(m.points[1].expired());
+  EXPECT_EQ(keep->observations.size(), 3u);  // 0, 1 (its own slot) and 2
+  EXPECT_EQ(m.keyframes[2]->map_points[1], keep);
+  EXPECT_EQ(m.keyframes[1]->map_points[1], nullptr);  // keyframe 1 already saw `keep` elsewhere
+}
+
+TEST(KeyframeCulling, RedundantWhenOthersSeeNinetyPercentAtTheSameScale) {
+  // Keyframe 1's points are all seen by 0, 2, 3 and 4.
+  SmallMap m(5, 60, [](int) { return std::vector<int>{0, 1, 2, 3, 4}; });
+  EXPECT_TRUE(is_redundant_keyframe(*m.keyframes[1]));
+}
+
+TEST(KeyframeCulling, NotRedundantWhenOnlyTwoOthersSeeThePoints) {
+  SmallMap m(3, 60, [](int) { return std::vector<int>{0, 1, 2}; });
+  EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[1]));
+}
+
+TEST(KeyframeCulling, OnlyObservationsAtTheSameOrAFinerScaleCount) {
+  // Keyframe 1 sees the points at level 0, the others at level 3.
+  SmallMap m(5, 60, [](int) { return std::vector<int>{0, 1, 2, 3, 4}; }, [](int k) { return k == 1 ? 0 : 3; });
+  EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[1]));  // its fine detail is unique
+  EXPECT_TRUE(is_redundant_keyframe(*m.keyframes[0]));   // level 3: everyone else is as fine or finer
+}
+
+TEST(KeyframeCulling, FewObserverPointsKeepAKeyframe) {
+  // Half of keyframe 1's points are seen by only one other keyframe.
+  SmallMap m(5, 60, [](int i) { return i < 30 ? std::vector<int>{0, 1, 2, 3, 4} : std::vector<int>{0, 1}; });
+  EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[1]));
+}
+
+}  // namespace
+}  // namespace aie::slam

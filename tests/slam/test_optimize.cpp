@@ -1,0 +1,138 @@
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "aie/slam/optimize/bundle_adjustment.hpp"
+#include "map_fixture.hpp"
+
+namespace aie::slam {
+namespace {
+
+using test::MapFixture;
+
+TEST(PoseOptimization, RecoversAPerturbedPoseAndFlagsOutliers) {
+  MapFixture fx;
+  fx.make_points(200);
+  const Eigen::Isometry3d truth = test::row_pose(3);
+  Frame frame = fx.make_frame(1, truth, 0.5);
+  // Every tenth match is wrong: its keypoint sits 25 px away.
+  auto features = std::make_shared<Features>(*frame.features);
+  for (size_t i = 0; i < fx.world_points.size(); i += 10) features->undistorted[i] += Eigen::Vector2d(25, -18);
+  frame.features = features;
+  for (size_t i = 0; i < fx.world_points.size(); ++i)
+    frame.map_points[i] = std::make_shared<MapPoint>(i, 0, fx.world_points[i], nullptr);
+  frame.T_cw = test::perturbed(truth, 0.08, 3.0, fx.rng);
+  const int inliers = optimize_pose(frame);
+  EXPECT_LT(test::translation_error(frame.T_cw, truth), 0.005);
+  EXPECT_LT(test::rotation_error_deg(frame.T_cw, truth), 0.1);
+  int flagged = 0;
+  for (size_t i = 0; i < fx.world_points.size(); i += 10) flagged += frame.outlier[i];
+  EXPECT_EQ(flagged, 20);
+  EXPECT_GE(inliers, 170);
+  EXPECT_LE(inliers, 180);
+}
+
+TEST(PoseOptimization, TooFewPointsLeaveThePoseAlone) {
+  MapFixture fx;
+  fx.make_points(2);
+  Frame frame = fx.make_frame(1, test::row_pose(1), 0.0);
+  for (size_t i = 0; i < 2; ++i) frame.map_points[i] = std::make_shared<MapPoint>(i, 0, fx.world_points[i], nullptr);
+  const Eigen::Isometry3d before = frame.T_cw;
+  EXPECT_EQ(optimize_pose(frame), 0);
+  EXPECT_TRUE(frame.T_cw.isApprox(before));
+}
+
+// A map of `n` keyframes on a row, each seeing every point.
+struct RowMap {
+  MapFixture fx;
+  Map map{0};
+  std::vector<std::shared_ptr<KeyFrame>> keyframes;
+  std::vector<std::shared_ptr<MapPoint>> points;
+  // corrupt(k, features) may spoil keyframe k's observations.
+  RowMap(int n, int n_points, double noise_px, const std::function<void(int, Features&)>& corrupt = {}) {
+    fx.make_points(n_points);
+    for (int k = 0; k < n; ++k) {
+      Frame f = fx.make_frame(k, test::row_pose(k), noise_px);
+      if (corrupt) {
+        auto spoiled = std::make_shared<Features>(*f.features);
+        corrupt(k, *spoiled);
+        f.features = spoiled;
+      }
+      keyframes.push_back(std::make_shared<KeyFrame>(k, 0, f));
+      map.add_keyframe(keyframes.back());
+    }
+    for (size_t i = 0; i < fx.world_points.size(); ++i) {
+      auto mp = std::make_shared<MapPoint>(i, 0, fx.world_points[i], keyframes[0].get());
+      for (auto& kf : keyframes) {
+        kf->map_points[i] = mp;
+        mp->add_observation(kf.get(), static_cast<int>(i));
+      }
+      mp->update_normal_and_depth();
+      map.add_point(mp);
+      points.push_back(mp);
+    }
+    for (auto& kf : keyframes) kf->update_connections();
+  }
+};
+
+// Two observations of keyframe 15 are gross errors; BA must drop them.
+RowMap make_row_with_outliers() {
+  return RowMap(16, 150, 0.5, [](int k, Features& f) {
+    if (k != 15) return;
+    f.undistorted[7] += Eigen::Vector2d(30, 30);
+    f.undistorted[8] += Eigen::Vector2d(-40, 10);
+  });
+}
+
+TEST(LocalBundleAdjustment, RecoversPerturbedKeyframesAndPoints) {
+  // The optimum for this noise: BA started from the truth.
+  RowMap reference = make_row_with_outliers();
+  {
+    BundleAdjuster ba;
+    ba.collect_local(reference.map, *reference.keyframes[15], 1);
+    ba.solve(5, 10);
+    ba.apply(reference.map);
+  }
+  RowMap row = make_row_with_outliers();  // same seed: same noise
+  std::mt19937 rng(3);
+  std::vector<Eigen::Isometry3d> truth;
+  for (auto& kf : row.keyframes) truth.push_back(kf->T_cw);
+  // The window is the last keyframe and its 12 best neighbours (ties by id:
+  // keyframes 0..11); keyframes 12..14 stay fixed and hold the gauge.
+  for (int k = 1; k < 12; ++k) row.keyframes[k]->T_cw = test::perturbed(truth[k], 0.03, 1.0, rng);
+  row.keyframes[15]->T_cw = test::perturbed(truth[15], 0.03, 1.0, rng);
+  std::normal_distribution<double> n(0, 0.02);
+  for (auto& mp : row.points) mp->position += Eigen::Vector3d(n(rng), n(rng), n(rng));
+
+  BundleAdjuster ba;
+  ba.collect_local(row.map, *row.keyframes[15], 1);
+  EXPECT_EQ(ba.keyframe_count(), 16u);
+  ba.solve(5, 10);
+  EXPECT_EQ(ba.apply(row.map), 2);
+  for (int k = 0; k < 16; ++k) {
+    EXPECT_LT(test::translation_error(row.keyframes[k]->T_cw, reference.keyframes[k]->T_cw), 0.001) << "keyframe " << k;
+    EXPECT_LT(test::rotation_error_deg(row.keyframes[k]->T_cw, reference.keyframes[k]->T_cw), 0.01) << "keyframe " << k;
+    EXPECT_LT(test::translation_error(row.keyframes[k]->T_cw, truth[k]), 0.015) << "keyframe " << k;
+  }
+  double worst = 0;
+  for (size_t i = 0; i < row.points.size(); ++i) worst = std::max(worst, (row.points[i]->position - row.fx.world_points[i]).norm());
+  EXPECT_LT(worst, 0.1);
+  EXPECT_EQ(row.keyframes[15]->map_points[7], nullptr);
+  EXPECT_EQ(row.keyframes[15]->map_points[8], nullptr);
+  EXPECT_EQ(row.points[7]->observations.count(15), 0u);
+}
+
+TEST(GlobalBundleAdjustment, KeepsTheOriginFixed) {
+  RowMap row(3, 100, 0.3);
+  const Eigen::Isometry3d origin = row.keyframes[0]->T_cw;
+  std::mt19937 rng(4);
+  row.keyframes[2]->T_cw = test::perturbed(row.keyframes[2]->T_cw, 0.01, 0.5, rng);
+  BundleAdjuster ba;
+  ba.collect_global(row.map);
+  ba.solve(20, 0);
+  ba.apply(row.map);
+  EXPECT_TRUE(row.keyframes[0]->T_cw.isApprox(origin));
+}
+
+}  // namespace
+}  // namespace aie::slam

@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "aie/slam/geometry/two_view.hpp"
+
+namespace aie::slam {
+namespace {
+
+struct Scene {
+  Eigen::Matrix3d K;
+  std::vector<Eigen::Vector3d> points;  // camera-1 frame
+  std::vector<Eigen::Vector2d> x1, x2;
+};
+
+Eigen::Matrix3d test_K() {
+  Eigen::Matrix3d K;
+  K << 450, 0, 320, 0, 450, 240, 0, 0, 1;
+  return K;
+}
+
+Eigen::Vector2d project(const Eigen::Matrix3d& K, const Eigen::Vector3d& p) { return (K * p).hnormalized(); }
+
+// planar: points on a tilted plane 4 m away; otherwise a box of depths 3..7 m.
+Scene make_scene(const Eigen::Matrix3d& R21, const Eigen::Vector3d& t21, bool planar, double noise_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1), depth(3, 7);
+  std::normal_distribution<double> noise(0, noise_px);
+  Scene s;
+  s.K = test_K();
+  while (s.points.size() < 300) {
+    Eigen::Vector3d p;
+    if (planar) {
+      p = Eigen::Vector3d(2.0 * u(rng), 1.5 * u(rng), 0);
+      p.z() = 4.0 + 0.3 * p.x();
+    } else {
+      const double z = depth(rng);
+      p = Eigen::Vector3d(0.6 * z * u(rng), 0.45 * z * u(rng), z);
+    }
+    const Eigen::Vector3d q = R21 * p + t21;
+    if (q.z() <= 0.5) continue;
+    const Eigen::Vector2d a = project(s.K, p), b = project(s.K, q);
+    if (a.x() < 0 || a.x() > 640 || a.y() < 0 || a.y() > 480 || b.x() < 0 || b.x() > 640 || b.y() < 0 || b.y() > 480) continue;
+    s.points.push_back(p);
+    s.x1.push_back(a + Eigen::Vector2d(noise(rng), noise(rng)));
+    s.x2.push_back(b + Eigen::Vector2d(noise(rng), noise(rng)));
+  }
+  return s;
+}
+
+double rotation_error_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() * 180.0 / M_PI;
+}
+
+double direction_error_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+const Eigen::Matrix3d kR21 = Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+const Eigen::Vector3d kT21(-0.4, 0.05, 0.1);
+
+TEST(TwoView, GeneralSceneSelectsFundamentalAndRecoversMotion) {
+  const Scene s = make_scene(kR21, kT21, false, 0.5, 1);
+  const TwoViewResult r = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{});
+  ASSERT_TRUE(r.ok) << to_string(r.failure);
+  EXPECT_FALSE(r.used_homography);
+  EXPECT_LT(rotation_error_deg(r.R21, kR21), 0.3);
+  EXPECT_LT(direction_error_deg(r.t21, kT21), 2.0);
+  EXPECT_GT(r.triangulated_count, 270);
+  // Points match the truth up to the unknown scale.
+  const double scale = kT21.norm();
+  double worst = 0;
+  for (size_t i = 0; i < s.points.size(); ++i)
+    if (r.triangulated[i]) worst = std::max(worst, (r.points[i] * scale - s.points[i]).norm() / s.points[i].norm());
+  EXPECT_LT(worst, 0.1);
+}
+
+TEST(TwoView, PlanarSceneSelectsHomographyAndRecoversMotion) {
+  const Scene s = make_scene(kR21, kT21, true, 0.5, 2);
+  const TwoViewResult r = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{});
+  ASSERT_TRUE(r.ok) << to_string(r.failure);
+  EXPECT_TRUE(r.used_homography);
+  EXPECT_LT(rotation_error_deg(r.R21, kR21), 0.5);
+  EXPECT_LT(direction_error_deg(r.t21, kT21), 3.0);
+  EXPECT_GT(r.triangulated_count, 250);
+}
+
+TEST(TwoView, PureRotationIsRefusedForLowParallax) {
+  const Scene s = make_scene(kR21, Eigen::Vector3d::Zero(), false, 0.5, 3);
+  const TwoViewResult r = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failure, InitFailure::LowParallax) << to_string(r.failure);
+}
+
+TEST(TwoView, TooFewCorrespondencesAreRefused) {
+  const Scene s = make_scene(kR21, kT21, false, 0.5, 4);
+  std::vector<Eigen::Vector2d> a(s.x1.begin(), s.x1.begin() + 5), b(s.x2.begin(), s.x2.begin() + 5);
+  const TwoViewResult r = reconstruct_two_view(a, b, s.K, TwoViewParams{});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failure, InitFailure::TooFewMatches);
+}
+
+TEST(TwoView, SameSeedSameResult) {
+  const Scene s = make_scene(kR21, kT21, false, 1.0, 5);
+  TwoViewParams p;
+  p.seed = 42;
+  const TwoViewResult a = reconstruct_two_view(s.x1, s.x2, s.K, p), b = reconstruct_two_view(s.x1, s.x2, s.K, p);
+  ASSERT_TRUE(a.ok);
+  EXPECT_EQ(a.R21, b.R21);
+  EXPECT_EQ(a.t21, b.t21);
+}
+
+TEST(TwoView, NoiseFreeModelsSatisfyTheirConstraints) {
+  const Scene general = make_scene(kR21, kT21, false, 0.0, 6);
+  const Eigen::Matrix3d F = fundamental_8point(general.x1, general.x2);
+  const Eigen::Matrix3d Fn = F / F.norm();
+  for (size_t i = 0; i < general.x1.size(); ++i) {
+    const Eigen::Vector3d l2 = Fn * general.x1[i].homogeneous();
+    EXPECT_LT(std::abs(l2.dot(general.x2[i].homogeneous())) / l2.head<2>().norm(), 1e-6);
+  }
+  const Scene plane = make_scene(kR21, kT21, true, 0.0, 7);
+  const Eigen::Matrix3d H = homography_dlt(plane.x1, plane.x2);
+  for (size_t i = 0; i < plane.x1.size(); ++i)
+    EXPECT_LT(((H * plane.x1[i].homogeneous()).hnormalized() - plane.x2[i]).norm(), 1e-6);
+}
+
+TEST(Triangulation, RecoversAKnownPoint) {
+  const Eigen::Matrix3d K = test_K();
+  const Eigen::Vector3d X(0.3, -0.2, 4.0);
+  Eigen::Matrix<double, 3, 4> P1 = Eigen::Matrix<double, 3, 4>::Zero(), P2;
+  P1.leftCols<3>() = K;
+  P2.leftCols<3>() = K * kR21;
+  P2.col(3) = K * kT21;
+  const auto p = triangulate(P1, P2, project(K, X), project(K, kR21 * X + kT21));
+  ASSERT_TRUE(p.has_value());
+  EXPECT_LT((*p - X).norm(), 1e-9);
+  // Identical rays (no baseline): a point at infinity is refused or far off, never NaN.
+  Eigen::Matrix<double, 3, 4> same = P1;
+  const auto q = triangulate(P1, same, project(K, X), project(K, X));
+  if (q) {
+    EXPECT_TRUE(q->allFinite());
+  }
+}
+
+}  // namespace
+}  // namespace aie::slam

@@ -1,0 +1,13 @@
+# aie_sim: the underwater pool simulator (scene, renderer, water model,
+# trajectories, sequence and classifier-set writers).
+add_library(aie_sim
+  src/scene.cpp
+  src/renderer.cpp
+  src/water.cpp
+  src/trajectory.cpp
+  src/simulate.cpp)
+target_include_directories(aie_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(aie_sim
+  PUBLIC aie_camera Eigen3::Eigen ${OpenCV_LIBS}
+  PRIVATE Boost::filesystem)
+target_include_directories(aie_sim PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,5 @@
+aie_add_test(test_sim SOURCES test_sim.cpp LIBS aie_sim aie_camera Boost::filesystem ${OpenCV_LIBS})
+if(TARGET benchmark::benchmark)
+  add_executable(bench_sim bench_sim.cpp)
+  target_link_libraries(bench_sim PRIVATE aie_sim benchmark::benchmark)
+endif()

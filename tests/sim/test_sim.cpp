@@ -1,0 +1,390 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <boost/filesystem.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "aie/camera/pinhole_camera.hpp"
+#include "aie/sim/renderer.hpp"
+#include "aie/sim/simulate.hpp"
+#include "aie/sim/trajectory.hpp"
+#include "aie/sim/water.hpp"
+
+namespace fs = boost::filesystem;
+using namespace aie::sim;
+
+namespace {
+
+// One scene for the whole test binary: building it takes about a second.
+const Scene& shared_scene() {
+  static const Scene scene(SceneOptions{}, 42);
+  return scene;
+}
+
+std::vector<TimedPose> loop_poses(int frames) {
+  TrajectoryOptions t;
+  t.frames = frames;
+  return make_trajectory(t, SceneOptions{}, 42);
+}
+
+// The paper's "average brightness": 4 * mean luma / 255 (as host/metrics).
+double average_brightness(const cv::Mat& bgr) {
+  const cv::Scalar m = cv::mean(bgr);
+  return 4.0 * (0.114 * m[0] + 0.587 * m[1] + 0.299 * m[2]) / 255.0;
+}
+
+double bilinear(const cv::Mat& f, double u, double v) {
+  const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+  const double a = u - u0, b = v - v0;
+  return (1 - a) * (1 - b) * f.at<float>(v0, u0) + a * (1 - b) * f.at<float>(v0, u0 + 1) +
+         (1 - a) * b * f.at<float>(v0 + 1, u0) + a * b * f.at<float>(v0 + 1, u0 + 1);
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p = fs::path(AIE_BINARY_DIR) / "test_tmp" / name;
+  fs::remove_all(p);
+  return p;
+}
+
+std::vector<std::string> data_lines(const fs::path& p) {
+  std::ifstream f(p.string());
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(f, line);)
+    if (!line.empty() && line[0] != '#') lines.push_back(line);
+  return lines;
+}
+
+// Known floor points, projected with the ground-truth pose, must land where
+// the renderer saw that surface at that distance (pose and camera conventions,
+// distortion and intersection all agree).
+void check_projection_consistency(bool distortion) {
+  const auto cam = aie::camera::paper_camera(distortion);
+  const Renderer renderer(shared_scene(), cam);
+  const auto poses = loop_poses(200);
+  int checked = 0, agreed = 0;
+  double worst_agreeing = 0;
+  for (int k : {0, 70, 140}) {
+    const Eigen::Isometry3d& T_wc = poses[k].T_wc;
+    RenderOutput out;
+    renderer.render_geometry(T_wc, out);
+    const Eigen::Isometry3d T_cw = T_wc.inverse();
+    for (double x = 0.3; x < 2.7; x += 0.037)
+      for (double y = 0.3; y < 1.7; y += 0.041) {
+        const Eigen::Vector3d X(x, y, shared_scene().height(x, y));
+        const Eigen::Vector3d Xc = T_cw * X;
+        if (Xc.z() < 0.05) continue;
+        const Eigen::Vector2d px = cam.project(Xc);
+        if (px.x() < 2 || px.y() < 2 || px.x() > cam.width - 3 || px.y() > cam.height - 3) continue;
+        // Skip occlusion edges: the 2x2 neighbourhood must be one smooth surface.
+        const int u0 = static_cast<int>(px.x()), v0 = static_cast<int>(px.y());
+        cv::Mat patch = out.range(cv::Rect(u0, v0, 2, 2));
+        double lo, hi;
+        cv::minMaxLoc(patch, &lo, &hi);
+        if (hi - lo > 0.01) continue;
+        ++checked;
+        const double rendered = bilinear(out.range, px.x(), px.y());
+        const double err = std::abs(rendered - Xc.norm());
+        if (err < 2e-3) {
+          ++agreed;
+          worst_agreeing = std::max(worst_agreeing, err);
+        }
+      }
+  }
+  ASSERT_GT(checked, 500);
+  // Occluded points (behind coral) are the only allowed disagreements.
+  EXPECT_GT(static_cast<double>(agreed) / checked, 0.97) << agreed << " of " << checked;
+}
+
+}  // namespace
+
+TEST(SimScene, SurfaceIsPlausiblePool) {
+  const Scene& s = shared_scene();
+  EXPECT_GT(s.max_height(), 0.04);  // coral relief exists
+  EXPECT_LT(s.max_height(), 0.3);
+  EXPECT_LT(s.max_slope(), 3.0);
+  EXPECT_NEAR(s.height(0.01, 0.01), 0.0, 0.005);  // flat at the walls
+  EXPECT_EQ(s.floor_texture().levels.size() > 5, true);
+}
+
+TEST(SimRenderer, GroundTruthProjectsOntoRenderedSurface) { check_projection_consistency(false); }
+
+TEST(SimRenderer, GroundTruthProjectsOntoRenderedSurfaceWithDistortion) {
+  check_projection_consistency(true);
+}
+
+TEST(SimRenderer, RayHitsLieOnTheSurface) {
+  const auto cam = aie::camera::paper_camera(false);
+  const Renderer renderer(shared_scene(), cam);
+  const Eigen::Isometry3d T_wc = loop_poses(1)[0].T_wc;
+  RenderOutput out;
+  renderer.render_geometry(T_wc, out);
+  int floor_pixels = 0;
+  double worst = 0;
+  for (int v = 0; v < cam.height; v += 7)
+    for (int u = 0; u < cam.width; u += 7) {
+      if (out.surface_id.at<uchar>(v, u) != 1) continue;
+      ++floor_pixels;
+      const Eigen::Vector3d d = (T_wc.linear() * cam.unproject({u, v})).normalized();
+      const Eigen::Vector3d X = T_wc.translation() + d * out.range.at<float>(v, u);
+      worst = std::max(worst, std::abs(X.z() - shared_scene().height(X.x(), X.y())));
+      // No earlier crossing: sample the ray densely before the hit.
+      for (double s = 0.02; s < out.range.at<float>(v, u) - 0.01; s += 0.005) {
+        const Eigen::Vector3d P = T_wc.translation() + d * s;
+        ASSERT_GT(P.z(), shared_scene().height(P.x(), P.y())) << "ray passed through the floor at pixel " << u << "," << v;
+      }
+    }
+  EXPECT_GT(floor_pixels, 2000);
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(SimRenderer, FeaturesMatchedAcrossFramesObeyGroundTruthEpipolarGeometry) {
+  const auto cam = aie::camera::paper_camera(false);
+  const Renderer renderer(shared_scene(), cam);
+  const auto poses = loop_poses(20);
+  RenderOutput a, b;
+  const WaterParams w = preset("normal").to_params();
+  renderer.render(poses[0].T_wc, w, 1, a);
+  renderer.render(poses[12].T_wc, w, 2, b);  // 0.6 s apart, ~12 cm of motion
+  cv::Mat ga, gb;
+  cv::cvtColor(a.image, ga, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(b.image, gb, cv::COLOR_BGR2GRAY);
+  auto orb = cv::ORB::create(1500);
+  std::vector<cv::KeyPoint> ka, kb;
+  cv::Mat da, db;
+  orb->detectAndCompute(ga, cv::noArray(), ka, da);
+  orb->detectAndCompute(gb, cv::noArray(), kb, db);
+  ASSERT_GT(ka.size(), 800u) << "the texture should be rich in ORB features";
+  // Lowe's ratio test keeps distinctive matches only.
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::vector<std::vector<cv::DMatch>> knn;
+  matcher.knnMatch(da, db, knn, 2);
+  std::vector<cv::DMatch> matches;
+  for (const auto& k : knn)
+    if (k.size() == 2 && k[0].distance < 0.75 * k[1].distance) matches.push_back(k[0]);
+  ASSERT_GT(matches.size(), 150u);
+  // Essential matrix of the ground-truth relative pose (camera a -> camera b).
+  const Eigen::Isometry3d T_ba = poses[12].T_wc.inverse() * poses[0].T_wc;
+  const Eigen::Vector3d t = T_ba.translation();
+  Eigen::Matrix3d tx;
+  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  const Eigen::Matrix3d E = tx * T_ba.linear();
+  const Eigen::Matrix3d Kinv = cam.K().inverse();
+  const Eigen::Matrix3d F = Kinv.transpose() * E * Kinv;
+  int consistent = 0;
+  for (const auto& m : matches) {
+    const Eigen::Vector3d x1(ka[m.queryIdx].pt.x, ka[m.queryIdx].pt.y, 1);
+    const Eigen::Vector3d x2(kb[m.trainIdx].pt.x, kb[m.trainIdx].pt.y, 1);
+    const Eigen::Vector3d l2 = F * x1;
+    const double dist = std::abs(x2.dot(l2)) / std::hypot(l2.x(), l2.y());
+    if (dist < 1.5) ++consistent;
+  }
+  EXPECT_GT(static_cast<double>(consistent) / matches.size(), 0.8)
+      << consistent << " of " << matches.size() << " matches on their ground-truth epipolar line";
+}
+
+TEST(SimRenderer, DeterministicForASeed) {
+  const auto cam = aie::camera::paper_camera(false);
+  const Renderer renderer(shared_scene(), cam);
+  const Eigen::Isometry3d T = loop_poses(1)[0].T_wc;
+  const WaterParams w = preset("turbid_B").to_params();
+  RenderOutput a, b, c;
+  renderer.render(T, w, 7, a);
+  renderer.render(T, w, 7, b);
+  renderer.render(T, w, 8, c);
+  EXPECT_EQ(cv::norm(a.image, b.image, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a.image, c.image, cv::NORM_L1), 0.0);  // noise and snow follow the seed
+
+  const Scene other(SceneOptions{}, 42);  // same seed, same scene
+  const Renderer renderer2(other, cam);
+  renderer2.render(T, w, 7, c);
+  EXPECT_EQ(cv::norm(a.image, c.image, cv::NORM_INF), 0.0);
+}
+
+TEST(SimWater, PresetsSpanThePapersBrightnessAndTurbidity) {
+  const auto cam = aie::camera::paper_camera(false);
+  const Renderer renderer(shared_scene(), cam);
+  const auto poses = loop_poses(400);
+  std::map<std::string, double> brightness, sharpness;
+  for (const char* name : {"normal", "lowlight_A", "lowlight_B", "lowlight_C", "turbid_A", "turbid_B",
+                                  "turbid_C", "lowlight_turbid"}) {
+    double b = 0, s = 0;
+    for (int k : {0, 100, 200, 300}) {
+      RenderOutput out;
+      renderer.render(poses[k].T_wc, preset(name).to_params(), k, out);
+      b += average_brightness(out.image) / 4;
+      cv::Mat gray, lap;
+      cv::cvtColor(out.image, gray, cv::COLOR_BGR2GRAY);
+      cv::Laplacian(gray, lap, CV_32F);
+      cv::Scalar mean, sd;
+      cv::meanStdDev(gray, mean, sd);
+      s += sd[0] / 4;  // global contrast
+    }
+    brightness[name] = b;
+    sharpness[name] = s;
+  }
+  // Paper, section 5: normal 2.0026, low light A 1.1119, B 0.4077, C 0.1966.
+  EXPECT_NEAR(brightness["normal"], 2.0, 0.35);
+  EXPECT_NEAR(brightness["lowlight_A"], 1.11, 0.25);
+  EXPECT_NEAR(brightness["lowlight_B"], 0.41, 0.12);
+  EXPECT_NEAR(brightness["lowlight_C"], 0.20, 0.08);
+  EXPECT_LT(brightness["lowlight_turbid"], brightness["turbid_A"] * 0.7);
+  // Turbidity: contrast falls A > B > C, all below normal.
+  EXPECT_GT(sharpness["normal"], sharpness["turbid_A"] * 1.2);
+  EXPECT_GT(sharpness["turbid_A"], sharpness["turbid_B"] * 1.2);
+  EXPECT_GT(sharpness["turbid_B"], sharpness["turbid_C"] * 1.2);
+}
+
+TEST(SimWater, RedIsAttenuatedMost) {
+  const WaterParams w = preset("normal").to_params();
+  EXPECT_GT(w.absorption[2], w.absorption[1]);
+  EXPECT_GT(w.absorption[2], w.absorption[0]);
+  EXPECT_THROW(preset("murky"), std::invalid_argument);
+}
+
+TEST(SimWater, LabelsFollowThePresetsAndTheDynamicRunCoversAllClasses) {
+  EXPECT_EQ(preset("normal").label(), ConditionClass::normal);
+  for (const char* n : {"lowlight_A", "lowlight_B", "lowlight_C"})
+    EXPECT_EQ(preset(n).label(), ConditionClass::lowlight) << n;
+  for (const char* n : {"turbid_A", "turbid_B", "turbid_C"}) EXPECT_EQ(preset(n).label(), ConditionClass::turbid) << n;
+  EXPECT_EQ(preset("lowlight_turbid").label(), ConditionClass::lowlight_turbid);
+  std::map<ConditionClass, int> seen;
+  double largest_step = 0;
+  Condition previous = dynamic_condition(0);
+  for (int i = 0; i <= 1000; ++i) {
+    const Condition c = dynamic_condition(i / 1000.0);
+    seen[c.label()]++;
+    largest_step = std::max({largest_step, std::abs(c.darkness - previous.darkness),
+                             std::abs(c.turbidity - previous.turbidity)});
+    previous = c;
+  }
+  EXPECT_EQ(seen.size(), 4u);
+  EXPECT_LT(largest_step, 0.01);  // smooth: no jumps between frames
+}
+
+TEST(SimTrajectory, SmoothRovMotionOverThePool) {
+  for (const std::string& shape : trajectory_shapes()) {
+    TrajectoryOptions o;
+    o.shape = shape;
+    o.frames = 800;
+    const auto poses = make_trajectory(o, SceneOptions{}, 3);
+    ASSERT_EQ(poses.size(), 800u);
+    double min_speed = 1e9, max_speed = 0, max_rate = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      const Eigen::Vector3d p = poses[i].T_wc.translation();
+      EXPECT_GT(p.x(), 0.3) << shape;
+      EXPECT_LT(p.x(), 2.7) << shape;
+      EXPECT_GT(p.y(), 0.3) << shape;
+      EXPECT_LT(p.y(), 1.7) << shape;
+      EXPECT_GT(p.z() - shared_scene().height(p.x(), p.y()), 0.4) << shape;
+      EXPECT_NEAR(poses[i].T_wc.linear().determinant(), 1.0, 1e-9);
+      if (i == 0) continue;
+      const double dt = poses[i].timestamp - poses[i - 1].timestamp;
+      const double v = (p - poses[i - 1].T_wc.translation()).norm() / dt;
+      const double w = Eigen::AngleAxisd(poses[i - 1].T_wc.linear().transpose() * poses[i].T_wc.linear()).angle() / dt;
+      min_speed = std::min(min_speed, v);
+      max_speed = std::max(max_speed, v);
+      max_rate = std::max(max_rate, w);
+    }
+    EXPECT_GT(min_speed, 0.1) << shape;
+    EXPECT_LT(max_speed, 0.35) << shape;
+    EXPECT_LT(max_rate, 1.2) << shape << " (rad/s)";
+  }
+  TrajectoryOptions bad;
+  bad.shape = "spiral";
+  EXPECT_THROW(make_trajectory(bad, SceneOptions{}, 1), std::invalid_argument);
+}
+
+TEST(SimSequence, WritesATumFolderWithGroundTruthLabelsAndCamera) {
+  const fs::path dir = temp_dir("sim_sequence");
+  SimulateOptions o;
+  o.out_dir = dir.string();
+  o.condition = "dynamic";
+  o.trajectory.frames = 6;
+  o.scale = 0.25;
+  o.seed = 5;
+  o.write_depth = true;
+  simulate_sequence(o);
+  const auto rgb = data_lines(dir / "rgb.txt");
+  const auto gt = data_lines(dir / "groundtruth.txt");
+  const auto labels = data_lines(dir / "labels.txt");
+  ASSERT_EQ(rgb.size(), 6u);
+  ASSERT_EQ(gt.size(), 6u);
+  ASSERT_EQ(labels.size(), 6u);
+  EXPECT_EQ(data_lines(dir / "depth.txt").size(), 6u);
+  std::istringstream first(gt[1]);
+  double ts, tx, ty, tz, qx, qy, qz, qw;
+  ASSERT_TRUE(first >> ts >> tx >> ty >> tz >> qx >> qy >> qz >> qw);
+  EXPECT_NEAR(ts, 0.05, 1e-9);
+  EXPECT_NEAR(qx * qx + qy * qy + qz * qz + qw * qw, 1.0, 1e-6);
+  const cv::Mat img = cv::imread((dir / "rgb" / "000003.png").string());
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 160);
+  EXPECT_EQ(img.rows, 120);
+  const auto cam = aie::camera::load_camera_yaml((dir / "camera.yaml").string());
+  EXPECT_EQ(cam.width, 160);
+  EXPECT_NEAR(cam.fx, 615.370616 * 0.25, 1e-6);
+  EXPECT_NEAR(cam.fps, 20.0, 1e-9);
+  std::ifstream meta((dir / "meta.json").string());
+  const std::string json((std::istreambuf_iterator<char>(meta)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"seed\": 5"), std::string::npos);
+  EXPECT_NE(json.find("\"condition\": \"dynamic\""), std::string::npos);
+  EXPECT_NE(labels[0].find("rgb/000000.png normal"), std::string::npos);
+
+  // Same seed, same output.
+  const fs::path dir2 = temp_dir("sim_sequence_again");
+  o.out_dir = dir2.string();
+  simulate_sequence(o);
+  const cv::Mat again = cv::imread((dir2 / "rgb" / "000003.png").string());
+  EXPECT_EQ(cv::norm(img, again, cv::NORM_INF), 0.0);
+  EXPECT_EQ(data_lines(dir2 / "groundtruth.txt"), gt);
+}
+
+TEST(SimSequence, RejectsBadOptionsClearly) {
+  SimulateOptions o;
+  o.out_dir = temp_dir("sim_bad").string();
+  o.condition = "foggy";
+  try {
+    simulate_sequence(o);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("foggy"), std::string::npos);
+  }
+  o.condition = "normal";
+  o.trajectory.shape = "zigzag";
+  EXPECT_THROW(simulate_sequence(o), std::invalid_argument);
+}
+
+TEST(SimClassifierSet, WritesLabelledClassFolders) {
+  const fs::path dir = temp_dir("sim_classifier");
+  SimulateOptions o;
+  o.out_dir = dir.string();
+  o.scale = 0.2;
+  simulate_classifier_set(o, 3);
+  for (const char* cls : {"normal", "lowlight", "turbid", "lowlight_turbid"}) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(dir / cls))
+      if (e.path().extension() == ".png") ++n;
+    EXPECT_EQ(n, 3) << cls;
+  }
+  const auto index = data_lines(dir / "index.csv");
+  ASSERT_EQ(index.size(), 13u);  // header + 12
+  // Low-light images are darker than normal ones.
+  double dark = 0, light = 0;
+  for (int i = 0; i < 3; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    dark += average_brightness(cv::imread((dir / "lowlight" / name).string()));
+    light += average_brightness(cv::imread((dir / "normal" / name).string()));
+  }
+  EXPECT_LT(dark, light * 0.7);
+}

@@ -1,1 +1,118 @@
+// End to end on the rendered room: initialisation, tracked fraction, ATE bound,
+// determinism, the threaded mode and a sequence that never initialises.
 #include <gtest/gtest.h>
+
+#include <map>
+
+#include "aie/slam/system.hpp"
+#include "synthetic_scene.hpp"
+
+namespace aie::slam {
+namespace {
+
+constexpr int kFrames = 120;  // 6 s at 20 fps, ~1.9 m of path
+
+struct Sequence {
+  std::vector<StampedPose> truth;
+  std::vector<cv::Mat> images;
+};
+
+const Sequence& sequence() {
+  static const Sequence seq = [] {
+    Sequence s;
+    test::SyntheticRoom room(8, 8, 3, 7);
+    s.truth = test::circle_trajectory(kFrames, 20.0, 1.0, 20.0);
+    for (const auto& p : s.truth) s.images.push_back(room.render(test::test_camera(), p.T_world_cam));
+    return s;
+  }();
+  return seq;
+}
+
+struct RunResult {
+  std::vector<StampedPose> trajectory;
+  Stats stats;
+};
+
+RunResult run(const Config& config, int frames) {
+  System slam(test::test_camera(), config);
+  const Sequence& seq = sequence();
+  for (int i = 0; i < frames; ++i) slam.track(seq.images[i], seq.truth[i].timestamp);
+  slam.shutdown();
+  return {slam.trajectory(), slam.stats()};
+}
+
+double path_length(const std::vector<StampedPose>& poses) {
+  double d = 0;
+  for (size_t i = 1; i < poses.size(); ++i) d += (poses[i].T_world_cam.translation() - poses[i - 1].T_world_cam.translation()).norm();
+  return d;
+}
+
+TEST(SystemEndToEnd, InitialisesTracksAndStaysAccurate) {
+  Config config;
+  config.deterministic = true;
+  const RunResult r = run(config, kFrames);
+  EXPECT_GE(r.stats.init_time_s, 0.0);
+  EXPECT_LE(r.stats.init_time_s, 1.5);  // the first milestone
+  EXPECT_EQ(r.stats.maps, 1);
+  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.95 * kFrames));
+  EXPECT_GE(r.stats.keyframes, 5);
+  EXPECT_GE(r.stats.map_points, 500);
+  int matched = 0;
+  const double ate = test::ate_rms_sim3(r.trajectory, sequence().truth, &matched);
+  EXPECT_EQ(matched, r.stats.frames_tracked);
+  EXPECT_LT(ate, 0.005 * path_length(sequence().truth)) << "ATE RMS " << ate << " m";
+}
+
+TEST(SystemEndToEnd, DeterministicModeGivesTheSameTrajectoryTwice) {
+  Config config;
+  config.deterministic = true;
+  config.seed = 11;
+  const RunResult a = run(config, 50), b = run(config, 50);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  ASSERT_GT(a.trajectory.size(), 30u);
+  for (size_t i = 0; i < a.trajectory.size(); ++i) {
+    EXPECT_EQ(a.trajectory[i].timestamp, b.trajectory[i].timestamp);
+    EXPECT_TRUE(a.trajectory[i].T_world_cam.matrix() == b.trajectory[i].T_world_cam.matrix()) << "frame " << i;
+  }
+  EXPECT_EQ(a.stats.map_points, b.stats.map_points);
+  EXPECT_EQ(a.stats.keyframes, b.stats.keyframes);
+}
+
+TEST(SystemEndToEnd, ThreadedLocalMappingTracksToo) {
+  Config config;
+  config.threaded = true;
+  const RunResult r = run(config, kFrames);
+  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.9 * kFrames));
+  int matched = 0;
+  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth));
+}
+
+TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
+  System slam(test::test_camera(), Config{});
+  const cv::Mat blank(480, 640, CV_8U, cv::Scalar(90));
+  for (int i = 0; i < 10; ++i) {
+    const TrackResult r = slam.track(blank, 0.05 * i);
+    EXPECT_EQ(r.state, TrackingState::NotInitialized);
+    EXPECT_FALSE(r.has_pose);
+  }
+  slam.shutdown();
+  const Stats s = slam.stats();
+  EXPECT_EQ(s.init_time_s, -1.0);
+  EXPECT_EQ(s.frames_tracked, 0);
+  EXPECT_EQ(s.init_failures.at("too_few_features"), 10);
+  EXPECT_TRUE(slam.trajectory().empty());
+}
+
+TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
+  System slam(test::test_camera(), Config{});
+  EXPECT_THROW(slam.track(cv::Mat(), 0.0), std::invalid_argument);
+  EXPECT_THROW(slam.track(cv::Mat(240, 320, CV_8U), 0.0), std::invalid_argument);
+  EXPECT_NO_THROW(slam.track(sequence().images[0], 1.0));
+  EXPECT_THROW(slam.track(sequence().images[1], 1.0), std::invalid_argument);  // time must increase
+  Config bad;
+  bad.features = 5;
+  EXPECT_THROW(System(test::test_camera(), bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace aie::slam

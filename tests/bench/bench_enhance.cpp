@@ -93,13 +93,14 @@ void BM_Uciqe(benchmark::State& state) {
 }
 BENCHMARK(BM_Uciqe)->Unit(benchmark::kMillisecond);
 
-// Keeps each benchmark's real time per iteration for the ratio line.
+// Keeps each benchmark's CPU time per iteration for the ratio line (on a
+// shared machine the wall time also counts waiting for a core).
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const auto& r : runs)
-      if (r.run_type == Run::RT_Iteration) ms_[r.benchmark_name()] = r.GetAdjustedRealTime();
+      if (r.run_type == Run::RT_Iteration) ms_[r.benchmark_name()] = r.GetAdjustedCPUTime();
   }
   double ms(const std::string& name) const {
     const auto it = ms_.find(name);
@@ -119,8 +120,11 @@ int main(int argc, char** argv) {
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   const double ours = reporter.ms("BM_SubClahe/8"), opencv = reporter.ms("BM_OpenCvClahePerChannel");
+  const double dcp = reporter.ms("BM_DcpUti");
+  if (std::isfinite(dcp) && std::isfinite(opencv) && opencv > 0)
+    std::printf("DCP-UTI / OpenCV CLAHE per channel (CPU time): %.2f (%.3f ms)\n", dcp / opencv, dcp);
   if (std::isfinite(ours) && std::isfinite(opencv) && opencv > 0)
-    std::printf("SUB-CLAHE 8x8 / OpenCV CLAHE per channel: %.2f (%.3f ms vs %.3f ms)\n", ours / opencv, ours,
+    std::printf("SUB-CLAHE 8x8 / OpenCV CLAHE per channel (CPU time): %.2f (%.3f ms vs %.3f ms)\n", ours / opencv, ours,
                 opencv);
   benchmark::Shutdown();
   return 0;

@@ -102,18 +102,21 @@ int run_train_classifier(int argc, char** argv) {
   auto on_step = [&](const aie::aquavisnet::TrainProgress& p) {
     if (quiet) return;
     const bool last = p.step == p.steps;
-    if (!tty && !last) return;
+    // Not a terminal (a log file): one line per tenth of an epoch instead of
+    // a redrawn bar.
+    const int64_t tenth = std::max<int64_t>(p.steps / 10, 1);
+    if (!tty && !last && p.step % tenth != 0) return;
     constexpr int width = 24;
     const int filled = static_cast<int>(width * p.step / std::max<int64_t>(p.steps, 1));
-    std::cerr << "\repoch " << p.epoch << "/" << p.epochs << " [" << std::string(filled, '#')
+    std::cerr << (tty ? "\r" : "") << "epoch " << p.epoch << "/" << p.epochs << " [" << std::string(filled, '#')
               << std::string(width - filled, '.') << "] " << p.step << "/" << p.steps << std::fixed
               << std::setprecision(4) << " loss " << p.running_loss << std::setprecision(3) << " acc "
               << p.running_accuracy << std::setprecision(1) << "  " << p.images_per_second << " img/s  ETA "
-              << clock_text(p.eta_seconds) << "   " << std::flush;
+              << clock_text(p.eta_seconds) << "   " << (tty ? "" : "\n") << std::flush;
   };
   auto on_epoch = [&](const aie::aquavisnet::EpochStats& e) {
     if (quiet) return;
-    std::cerr << "\n";
+    if (tty) std::cerr << "\n";
     std::cout << "epoch " << e.epoch << ": train loss " << std::fixed << std::setprecision(4) << e.train_loss
               << " acc " << e.train_accuracy << " | val loss " << e.val_loss << " acc " << e.val_accuracy
               << " | " << std::setprecision(1) << e.images_per_second << " img/s, " << e.seconds << " s\n"

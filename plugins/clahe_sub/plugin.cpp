@@ -14,18 +14,17 @@ class SubClaheEnhancer : public aie::sdk::Enhancer {
  public:
   static std::vector<aie::v1::ParamSpec> param_specs() {
     const char* beta_doc =
-        "clip factor beta of N_c = N_a + beta (u_x u_y - N_a) for the %s channel: 0 gives a flat "
-        "tile histogram (no contrast gain), 1 no clipping (plain per-tile equalisation); "
-        "OpenCV's clipLimit c corresponds to beta = (c - 1) / 255";
+        "%s channel's beta in N_c = N_a + beta (u_x u_y - N_a): 0 flat tile histogram, 1 no "
+        "clipping; OpenCV clipLimit c = 1 + 255 beta";
     auto doc = [&](const char* ch) {
       char buf[400];
       std::snprintf(buf, sizeof buf, beta_doc, ch);
       return std::string(buf);
     };
     return {
-        number_param("beta_b", 0.01, 0.0, 1.0, doc("blue")),
-        number_param("beta_g", 0.01, 0.0, 1.0, doc("green")),
-        number_param("beta_r", 0.01, 0.0, 1.0, doc("red")),
+        number_param("beta_b", 0.01, 0.0, 1.0, doc("Blue")),
+        number_param("beta_g", 0.01, 0.0, 1.0, doc("Green")),
+        number_param("beta_r", 0.01, 0.0, 1.0, doc("Red")),
         integer_param("grid_cols", 8, 8, 16, "tiles across the image (the paper uses 8 to 16)", "tiles"),
         integer_param("grid_rows", 8, 8, 16, "tiles down the image (the paper uses 8 to 16)", "tiles"),
         aie::sdk::flag_param("iterate", true,

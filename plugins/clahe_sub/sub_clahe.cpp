@@ -109,31 +109,41 @@ void clahe_interleaved(const cv::Mat& src, cv::Mat& dst, const double* beta, int
 
   // Step (7): bilinear interpolation between the four neighbouring tile mappings.
   const AxisWeights wx = axis_weights(width, grid_cols, tile_w), wy = axis_weights(height, grid_rows, tile_h);
-  std::vector<int> off1(width), off2(width);
-  for (int x = 0; x < width; ++x) {
-    off1[x] = wx.first[x] * CN * kGrayLevels;
-    off2[x] = wx.second[x] * CN * kGrayLevels;
+  // Columns in runs that share the same pair of neighbouring tiles, so the
+  // four table pointers are fixed inside a run.
+  struct Run {
+    int begin, end, off_left, off_right;
+  };
+  std::vector<Run> runs;
+  for (int x = 0; x < width;) {
+    int e = x;
+    while (e < width && wx.first[e] == wx.first[x] && wx.second[e] == wx.second[x]) ++e;
+    runs.push_back({x, e, wx.first[x] * CN * kGrayLevels, wx.second[x] * CN * kGrayLevels});
+    x = e;
   }
   dst.create(src.size(), src.type());
   const size_t lut_row = static_cast<size_t>(grid_cols) * CN * kGrayLevels;
+  const int* const weight_right = wx.weight.data();
   for (int y = 0; y < height; ++y) {
     const uint8_t* top = &luts[wy.first[y] * lut_row];
     const uint8_t* bottom = &luts[wy.second[y] * lut_row];
     const uint32_t w_bottom = static_cast<uint32_t>(wy.weight[y]), w_top = kWeightOne - w_bottom;
     const uint8_t* s = src.ptr<uint8_t>(y);
     uint8_t* d = dst.ptr<uint8_t>(y);
-    for (int x = 0; x < width; ++x) {
-      const uint32_t w_right = static_cast<uint32_t>(wx.weight[x]), w_left = kWeightOne - w_right;
-      const uint8_t* tl = top + off1[x];
-      const uint8_t* tr = top + off2[x];
-      const uint8_t* bl = bottom + off1[x];
-      const uint8_t* br = bottom + off2[x];
-      for (int c = 0; c < CN; ++c) {
-        const int v = s[x * CN + c] + c * kGrayLevels;
-        const uint32_t upper = tl[v] * w_left + tr[v] * w_right;
-        const uint32_t lower = bl[v] * w_left + br[v] * w_right;
-        d[x * CN + c] = static_cast<uint8_t>(
-            (upper * w_top + lower * w_bottom + (1u << (2 * kWeightBits - 1))) >> (2 * kWeightBits));
+    for (const Run& run : runs) {
+      const uint8_t* tl = top + run.off_left;
+      const uint8_t* tr = top + run.off_right;
+      const uint8_t* bl = bottom + run.off_left;
+      const uint8_t* br = bottom + run.off_right;
+      for (int x = run.begin; x < run.end; ++x) {
+        const uint32_t w_right = static_cast<uint32_t>(weight_right[x]), w_left = kWeightOne - w_right;
+        for (int c = 0; c < CN; ++c) {
+          const int v = s[x * CN + c] + c * kGrayLevels;
+          const uint32_t upper = tl[v] * w_left + tr[v] * w_right;
+          const uint32_t lower = bl[v] * w_left + br[v] * w_right;
+          d[x * CN + c] = static_cast<uint8_t>(
+              (upper * w_top + lower * w_bottom + (1u << (2 * kWeightBits - 1))) >> (2 * kWeightBits));
+        }
       }
     }
   }

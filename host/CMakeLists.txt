@@ -4,8 +4,9 @@
 #   dataset/  sequence readers (TUM, EuRoC, image folder, video)
 #   sim/      the underwater sequence simulator
 #   eval/     trajectory evaluation (ATE, RPE)
+#   pipeline/ the main loop of `aie run`
 #   cli/      the `aie` command and its subcommands
-foreach(d metrics core dataset sim eval cli)
+foreach(d metrics core dataset sim eval pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -1,0 +1,82 @@
+// aie run: a mission over a dataset — enhancement chain, SLAM, outputs.
+#include <iomanip>
+#include <iostream>
+
+#include "aie/pipeline/run.hpp"
+#include "command.hpp"
+#include "common.hpp"
+
+namespace {
+
+int run_run(int argc, char** argv) {
+  namespace po = aie::cli::po;
+  po::options_description desc("aie run");
+  desc.add_options()("help,h", "show this help")(
+      "mission", po::value<std::string>()->default_value("default"), "mission file or shipped name")(
+      "dataset", po::value<std::string>()->required(), "TUM-style folder, EuRoC folder, image folder or video file")(
+      "out", po::value<std::string>()->required(), "output directory")(
+      "camera", po::value<std::string>(), "ORB-SLAM3 camera YAML (else the mission's, else the dataset's camera.yaml)")(
+      "fps", po::value<double>()->default_value(0), "frame rate of a plain image folder")(
+      "fail-on-bad-frame", "stop at a missing or corrupt frame (default: report it and skip it)")(
+      "strict", "stop when a plugin fails on a frame (default: the frame goes to SLAM unenhanced, and is counted)")(
+      "deterministic", "seeded, ordered, synchronous local mapping: the same input gives the same trajectory")(
+      "sync-mapping", "local mapping in the tracking thread (not real time)")(
+      "max-frames", po::value<int64_t>()->default_value(-1), "stop after this many frames")(
+      "save-enhanced", "also write the enhanced frames to OUT/enhanced/")("quiet,q", "no progress line, no summary");
+  aie::cli::add_plugin_options(desc);
+  po::variables_map vm;
+  int rc = 0;
+  const std::string usage = "aie run --mission M --dataset D --out O [--camera FILE] [--deterministic]";
+  if (!aie::cli::parse_command_line(argc, argv, desc, nullptr, vm, usage, &rc)) return rc;
+
+  aie::pipeline::RunOptions o;
+  o.mission = vm["mission"].as<std::string>();
+  o.dataset = vm["dataset"].as<std::string>();
+  o.out_dir = vm["out"].as<std::string>();
+  if (vm.count("camera")) o.camera = vm["camera"].as<std::string>();
+  if (vm.count("plugin-path")) o.plugin_paths = vm["plugin-path"].as<std::vector<std::string>>();
+  o.image_fps = vm["fps"].as<double>();
+  o.skip_bad_frames = !vm.count("fail-on-bad-frame");
+  o.strict_plugins = vm.count("strict") > 0;
+  o.deterministic = vm.count("deterministic") > 0;
+  o.threaded_mapping = !vm.count("sync-mapping");
+  o.max_frames = vm["max-frames"].as<int64_t>();
+  o.save_enhanced = vm.count("save-enhanced") > 0;
+  o.quiet = vm.count("quiet") > 0;
+  o.progress = !o.quiet && aie::cli::stderr_is_terminal();
+  try {
+    const auto s = aie::pipeline::run(o);
+    if (!o.quiet) {
+      std::cout << std::fixed << std::setprecision(3);
+      std::cout << "frames " << s.frames_total << ", tracked " << s.frames_tracked << " ("
+                << (s.frames_total ? 100.0 * s.frames_tracked / s.frames_total : 0.0) << "%)";
+      if (s.frames_skipped) std::cout << ", skipped " << s.frames_skipped;
+      std::cout << "\n";
+      if (s.init_time_s >= 0)
+        std::cout << "initialised after " << s.init_time_s << " s of data; tracking " << s.tracking_duration_s << " s\n";
+      else
+        std::cout << "never initialised: see init_failures in " << o.out_dir << "/metrics.json\n";
+      std::cout << "keyframes " << s.keyframes << ", map points " << s.map_points << ", maps " << s.maps << "\n";
+      std::cout << std::setprecision(1) << "fps " << s.fps << ", peak RSS " << s.peak_rss_mb << " MiB\n";
+      if (!s.labels.empty()) {
+        std::cout << "labels:";
+        for (const auto& [l, c] : s.labels) std::cout << ' ' << l << ' ' << c;
+        std::cout << '\n';
+      }
+      if (s.has_ate)
+        std::cout << std::setprecision(4) << "ATE RMS " << s.ate.ate.rms << " m, mean " << s.ate.ate.mean
+                  << " m (Sim(3)-aligned, " << s.ate.matched << " poses; "
+                  << (s.distance_travelled_m > 0 ? 100.0 * s.ate.ate.rms / s.distance_travelled_m : 0.0)
+                  << "% of " << s.distance_travelled_m << " m travelled)\n";
+      std::cout << "outputs in " << o.out_dir << ": trajectory.txt keyframes.txt map.ply frames.csv metrics.json\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "aie run: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+}  // namespace
+
+AIE_COMMAND(run, "run a mission over a dataset: enhancement chain + SLAM; TUM trajectory, map, metrics", run_run)

@@ -1,0 +1,262 @@
+#include "aie/pipeline/run.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <boost/filesystem.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "aie/camera/pinhole_camera.hpp"
+#include "aie/dataset/sequence.hpp"
+#include "aie/eval/trajectory.hpp"
+#include "aie/host/enhancement_chain.hpp"
+#include "aie/host/json.hpp"
+#include "aie/slam/system.hpp"
+
+namespace fs = boost::filesystem;
+
+namespace aie::pipeline {
+
+double peak_rss_mb() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;  // Linux reports KiB
+}
+
+void write_ply(const std::string& path, const std::vector<std::array<double, 3>>& points) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  f << "ply\nformat ascii 1.0\ncomment aie map points (world frame of the largest map)\nelement vertex "
+    << points.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  f << std::setprecision(7);
+  for (const auto& p : points) f << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+}
+
+namespace {
+
+using aie::host::JsonObject;
+
+aie::eval::Trajectory to_trajectory(const std::vector<aie::slam::StampedPose>& poses, int64_t only_map = -1) {
+  aie::eval::Trajectory t;
+  for (const auto& p : poses) {
+    if (only_map >= 0 && static_cast<int64_t>(p.map_id) != only_map) continue;
+    aie::eval::StampedPose s;
+    s.timestamp = p.timestamp;
+    s.t = p.T_world_cam.translation();
+    s.q = Eigen::Quaterniond(p.T_world_cam.rotation());
+    t.poses.push_back(s);
+  }
+  return t;
+}
+
+double path_length(const aie::eval::Trajectory& t) {
+  double d = 0;
+  for (size_t i = 1; i < t.poses.size(); ++i) d += (t.poses[i].t - t.poses[i - 1].t).norm();
+  return d;
+}
+
+// The camera, in the order of precedence the user expects.
+aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mission& m, const std::string& dataset_camera,
+                                       std::string& source) {
+  if (!o.camera.empty()) {
+    source = o.camera;
+  } else if (!m.camera_path().empty()) {
+    source = m.camera_path();
+  } else if (!dataset_camera.empty()) {
+    source = dataset_camera;
+  } else {
+    throw std::runtime_error("no camera: give --camera FILE, set camera in the mission, or put a camera.yaml in " +
+                             o.dataset);
+  }
+  return aie::camera::load_camera_yaml(source);
+}
+
+aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o) {
+  aie::slam::Config c;
+  if (s.features()) c.features = s.features();
+  if (s.pyramid_levels()) c.levels = s.pyramid_levels();
+  if (s.scale_factor() > 0) c.scale_factor = s.scale_factor();
+  if (s.ini_fast_threshold()) c.ini_fast = s.ini_fast_threshold();
+  if (s.min_fast_threshold()) c.min_fast = s.min_fast_threshold();
+  c.deterministic = s.deterministic() || o.deterministic;
+  c.seed = s.seed();
+  c.threaded = o.threaded_mapping && !c.deterministic;
+  return c;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+}  // namespace
+
+RunSummary run(const RunOptions& o) {
+  RunSummary sum;
+  const auto mission = aie::host::load_mission(o.mission);
+  aie::host::PluginRegistry::Options ro;
+  ro.extra_dirs = o.plugin_paths;
+  for (const auto& d : mission.plugin_dirs()) ro.extra_dirs.push_back(d);
+  const auto registry = aie::host::PluginRegistry::discover(ro);
+  aie::host::validate_mission(mission, registry);
+  aie::host::EnhancementChain chain(mission, registry, aie::host::EnhancementChain::Options{o.strict_plugins});
+
+  aie::dataset::OpenOptions dopts;
+  dopts.fps = o.image_fps;
+  dopts.skip_bad_frames = o.skip_bad_frames;
+  auto seq = aie::dataset::open_sequence(o.dataset, dopts);
+  std::string camera_source;
+  const auto camera = pick_camera(o, mission, seq->camera_path(), camera_source);
+
+  fs::create_directories(o.out_dir);
+  const fs::path out(o.out_dir);
+  if (o.save_enhanced) fs::create_directories(out / "enhanced");
+  std::ofstream frames_csv((out / "frames.csv").string());
+  if (!frames_csv) throw std::runtime_error((out / "frames.csv").string() + ": cannot write");
+  frames_csv << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,error\n";
+
+  const auto cfg = slam_config(mission.config.slam(), o);
+  aie::slam::System slam(camera, cfg);
+
+  const auto t_start = std::chrono::steady_clock::now();
+  aie::dataset::Frame frame;
+  double first_ts = NAN, last_ts = NAN;
+  int64_t n = 0;
+  const int64_t expected = seq->size_hint();
+  while ((o.max_frames < 0 || n < o.max_frames) && seq->next(frame)) {
+    if (std::isnan(first_ts)) first_ts = frame.timestamp;
+    last_ts = frame.timestamp;
+    auto enh = chain.process(frame.image, frame.index, frame.timestamp);
+    if (enh.failed) {
+      ++sum.enhancement_failures;
+      if (sum.enhancement_failures <= 5)
+        std::cerr << "aie run: frame " << frame.index << " (" << frame.path << "): " << enh.error
+                  << "; SLAM gets it unenhanced\n";
+    }
+    if (!enh.label.empty()) ++sum.labels[enh.label];
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto tr = slam.track(enh.image, frame.timestamp);
+    const double slam_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (o.save_enhanced) {
+      std::ostringstream name;
+      name << std::setw(6) << std::setfill('0') << frame.index << ".png";
+      cv::imwrite((out / "enhanced" / name.str()).string(), enh.image);
+    }
+    frames_csv << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ','
+               << csv_field(enh.label) << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms
+               << ',' << slam_ms << ',' << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state)
+               << ',' << (tr.new_keyframe ? 1 : 0) << ',' << csv_field(enh.error) << '\n';
+    ++n;
+    if (o.progress && !o.quiet && (n % 5 == 0 || n == expected)) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      const double fps = n / std::max(s, 1e-9);
+      std::cerr << "\rframe " << n;
+      if (expected > 0) std::cerr << "/" << expected;
+      std::cerr << "  " << std::setprecision(1) << std::fixed << fps << " fps  " << aie::slam::to_string(tr.state)
+                << "  " << (enh.label.empty() ? enh.chain : enh.label + " -> " + enh.chain);
+      if (expected > 0) std::cerr << "  ETA " << static_cast<int>((expected - n) / std::max(fps, 1e-9)) << " s";
+      std::cerr << "        " << std::flush;
+    }
+  }
+  if (o.progress && !o.quiet) std::cerr << '\n';
+  slam.shutdown();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+  const auto stats = slam.stats();
+  const auto traj = slam.trajectory();
+  const auto kf_traj = slam.keyframe_trajectory();
+  aie::eval::write_tum(to_trajectory(traj), (out / "trajectory.txt").string());
+  aie::eval::write_tum(to_trajectory(kf_traj), (out / "keyframes.txt").string());
+
+  // Poses of different maps have different frames and scales: evaluate the
+  // map that tracked the most frames, and write each map's own file.
+  std::map<uint64_t, int> per_map;
+  for (const auto& p : traj) ++per_map[p.map_id];
+  int64_t main_map = -1;
+  int best = 0;
+  for (const auto& [id, count] : per_map)
+    if (count > best) best = count, main_map = static_cast<int64_t>(id);
+  if (per_map.size() > 1)
+    for (const auto& [id, count] : per_map)
+      aie::eval::write_tum(to_trajectory(traj, static_cast<int64_t>(id)),
+                           (out / ("trajectory_map" + std::to_string(id) + ".txt")).string());
+  std::vector<std::array<double, 3>> pts;
+  for (const auto& p : slam.map_points()) pts.push_back({p.x(), p.y(), p.z()});
+  write_ply((out / "map.ply").string(), pts);
+
+  sum.frames_total = static_cast<int>(n);
+  sum.frames_tracked = stats.frames_tracked;
+  sum.frames_skipped = static_cast<int>(seq->skipped());
+  sum.init_time_s = stats.init_time_s;
+  sum.tracking_duration_s = stats.tracking_duration_s;
+  sum.keyframes = stats.keyframes;
+  sum.map_points = stats.map_points;
+  sum.maps = stats.maps;
+  sum.fps = n / std::max(wall_s, 1e-9);
+  sum.peak_rss_mb = peak_rss_mb();
+
+  JsonObject m;
+  m.add("mission", mission.config.name())
+      .add("dataset", o.dataset)
+      .add("camera", camera_source)
+      .add("frames_total", sum.frames_total)
+      .add("frames_tracked", sum.frames_tracked)
+      .add("frames_skipped", sum.frames_skipped)
+      .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
+      .add("enhancement_failures", sum.enhancement_failures)
+      .add("initialized", stats.init_time_s >= 0);
+  if (stats.init_time_s >= 0) m.add("init_time_s", stats.init_time_s); else m.raw("init_time_s", "null");
+  m.add("tracking_duration_s", sum.tracking_duration_s)
+      .add("sequence_duration_s", std::isnan(first_ts) ? 0.0 : last_ts - first_ts)
+      .add("keyframes", sum.keyframes)
+      .add("map_points", sum.map_points)
+      .add("maps", sum.maps)
+      .add("fps", sum.fps)
+      .add("wall_s", wall_s)
+      .add("peak_rss_mb", sum.peak_rss_mb)
+      .add("deterministic", cfg.deterministic)
+      .add("threaded_mapping", cfg.threaded);
+  JsonObject failures;
+  for (const auto& [reason, count] : stats.init_failures) failures.add(reason, count);
+  m.add("init_failures", failures);
+  JsonObject labels;
+  for (const auto& [label, count] : sum.labels) labels.add(label, count);
+  m.add("labels", labels);
+
+  if (!seq->groundtruth_path().empty()) {
+    const auto gt = aie::eval::read_trajectory(seq->groundtruth_path());
+    sum.distance_travelled_m = path_length(gt);
+    m.add("distance_travelled_m", sum.distance_travelled_m);
+    const auto est = to_trajectory(traj, main_map);
+    try {
+      aie::eval::EvalOptions eo;
+      eo.align = aie::eval::Alignment::sim3;
+      sum.ate = aie::eval::evaluate(est, gt, eo);
+      sum.has_ate = true;
+      m.add("ate_rms", sum.ate.ate.rms)
+          .add("ate_mean", sum.ate.ate.mean)
+          .add("ate_median", sum.ate.ate.median)
+          .add("ate_max", sum.ate.ate.max)
+          .add("ate_rms_percent_of_distance",
+               sum.distance_travelled_m > 0 ? 100.0 * sum.ate.ate.rms / sum.distance_travelled_m : 0.0)
+          .add("ate_matched", static_cast<unsigned long>(sum.ate.matched))
+          .add("ate_coverage", sum.ate.coverage)
+          .add("ate_map", static_cast<long long>(main_map));
+    } catch (const std::exception& e) {
+      m.raw("ate_rms", "null").add("ate_error", e.what());
+    }
+  }
+  sum.metrics_json = m.str();
+  std::ofstream((out / "metrics.json").string()) << sum.metrics_json << '\n';
+  return sum;
+}
+
+}  // namespace aie::pipeline

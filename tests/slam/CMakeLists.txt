@@ -18,4 +18,8 @@ aie_add_test(test_slam_e2e
 
 # bench_slam: the figures against the issue's targets (not a pass/fail test).
 add_executable(bench_slam bench_slam.cpp)
-target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera opencv_imgcodecs Boost::program_options)
+target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera opencv_imgcodecs Boost::program_options Boost::filesystem)
+if(TARGET aie_sim)
+  target_link_libraries(bench_slam PRIVATE aie_sim)
+  target_compile_definitions(bench_slam PRIVATE AIE_HAVE_SIM)
+endif()

@@ -3,6 +3,8 @@
 // share of distance travelled, keyframes, map points, fps, peak RSS).
 //   bench_slam --synthetic 400            the built-in textured room
 //   bench_slam --tum DIR [--camera YAML]  a TUM folder (rgb.txt, groundtruth.txt, camera.yaml)
+//   bench_slam --simulate DIR --frames N --condition normal --seed S
+//                                         renders a pool sequence with aie_sim into DIR first
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cstdio>
@@ -16,6 +18,9 @@
 
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
+#ifdef AIE_HAVE_SIM
+#include "aie/sim/simulate.hpp"
+#endif
 
 namespace po = boost::program_options;
 using aie::slam::StampedPose;
@@ -66,6 +71,13 @@ Sequence read_tum(const std::string& dir) {
   return s;
 }
 
+// CPU time of the calling thread: tracking cost without the other load on a shared machine.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -86,12 +98,20 @@ int main(int argc, char** argv) {
   std::string tum, camera_file;
   bool deterministic = false, quiet = false;
   int features = 1000;
+  std::string simulate_dir, condition = "normal", shape = "loop";
+  int sim_frames = 600;
+  uint64_t seed = 1;
   desc.add_options()("help", "show this help")("synthetic", po::value(&synthetic), "frames of the built-in room scene")(
       "tum", po::value(&tum), "TUM folder with rgb.txt (groundtruth.txt and camera.yaml optional)")(
       "camera", po::value(&camera_file), "ORB-SLAM3 camera YAML (default: DIR/camera.yaml)")(
       "features", po::value(&features)->default_value(1000), "ORB features per frame")(
       "deterministic", po::bool_switch(&deterministic), "synchronous local mapping, fixed seed")(
-      "quiet", po::bool_switch(&quiet), "no progress line");
+      "quiet", po::bool_switch(&quiet), "no progress line")(
+      "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
+      "frames", po::value(&sim_frames)->default_value(600), "frames to simulate (20 fps)")(
+      "condition", po::value(&condition)->default_value("normal"), "simulator water condition")(
+      "trajectory", po::value(&shape)->default_value("loop"), "simulator trajectory shape")(
+      "seed", po::value(&seed)->default_value(1), "simulator seed");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -99,6 +119,26 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "bench_slam: " << e.what() << "\n" << desc;
     return 2;
+  }
+  if (!simulate_dir.empty()) {
+#ifdef AIE_HAVE_SIM
+    aie::sim::SimulateOptions sim;
+    sim.out_dir = simulate_dir;
+    sim.condition = condition;
+    sim.seed = seed;
+    sim.trajectory.frames = sim_frames;
+    sim.trajectory.shape = shape;
+    try {
+      if (!std::filesystem::exists(simulate_dir + "/rgb.txt")) aie::sim::simulate_sequence(sim);
+    } catch (const std::exception& e) {
+      std::cerr << "bench_slam: simulate: " << e.what() << "\n";
+      return 1;
+    }
+    tum = simulate_dir;
+#else
+    std::cerr << "bench_slam: built without the simulator (aie_sim)\n";
+    return 2;
+#endif
   }
   if (vm.count("help") || (synthetic <= 0 && tum.empty())) {
     std::cout << desc;
@@ -122,13 +162,15 @@ int main(int argc, char** argv) {
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;
-    std::vector<double> per_frame_ms;
+    std::vector<double> per_frame_ms, per_frame_cpu_ms;
     const auto start = std::chrono::steady_clock::now();
     for (size_t i = 0; i < seq.timestamps.size(); ++i) {
       cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], cv::IMREAD_GRAYSCALE);
       if (image.empty()) throw std::runtime_error(seq.images[i] + ": cannot read image");
       const auto t0 = std::chrono::steady_clock::now();
+      const double cpu0 = thread_cpu_ms();
       const auto r = slam.track(image, seq.timestamps[i]);
+      per_frame_cpu_ms.push_back(thread_cpu_ms() - cpu0);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       per_frame_ms.push_back(ms);
       track_seconds += ms / 1000.0;
@@ -144,6 +186,7 @@ int main(int argc, char** argv) {
     const auto stats = slam.stats();
     const auto traj = slam.trajectory();
     std::sort(per_frame_ms.begin(), per_frame_ms.end());
+    std::sort(per_frame_cpu_ms.begin(), per_frame_cpu_ms.end());
     std::printf("frames               %d\n", stats.frames);
     std::printf("frames_tracked       %d (%.1f%%)\n", stats.frames_tracked, 100.0 * stats.frames_tracked / std::max(1, stats.frames));
     std::printf("init_time_s          %.3f\n", stats.init_time_s);
@@ -153,7 +196,8 @@ int main(int argc, char** argv) {
     for (const auto& [step, t] : stats.step_times_ms)
       std::printf("step %-28s %8.1f ms total %6d calls %7.2f ms/call\n", step.c_str(), t.first, t.second, t.first / std::max(1, t.second));
     for (const auto& [reason, n] : stats.init_failures) std::printf("init_failure %-20s %d\n", reason.c_str(), n);
-    std::printf("track_ms_median      %.1f\n", per_frame_ms[per_frame_ms.size() / 2]);
+    std::printf("track_ms_median      %.1f wall, %.1f cpu of the tracking thread\n", per_frame_ms[per_frame_ms.size() / 2],
+                per_frame_cpu_ms[per_frame_cpu_ms.size() / 2]);
     std::printf("track_fps            %.1f (track() calls only; wall incl. rendering %.1f s)\n", stats.frames / track_seconds, wall);
     std::printf("peak_rss_mb          %.0f\n", peak_rss_mb());
     if (!seq.truth.empty()) {

@@ -81,6 +81,15 @@ TEST(ClaheSub, RefusesOutOfRangeAndUnknownParametersAtCreate) {
   const auto r = inst.enhance(scene(64, 64, 1), params({{"beta_b", 2.0}}));
   EXPECT_EQ(r.status, AIE_ERR_OUT_OF_RANGE);
   EXPECT_NE(r.error.find("beta_b"), std::string::npos) << r.error;
+  // A valid override applies to that call only (how the fusion plugin adapts per frame).
+  const cv::Mat img = scene(128, 128, 2);
+  const auto base = inst.enhance(img);
+  const auto strong = inst.enhance(img, params({{"beta_g", 0.2}, {"grid_cols", 16}}));
+  const auto again = inst.enhance(img);
+  ASSERT_EQ(strong.status, AIE_OK) << strong.error;
+  EXPECT_GT(strong.metrics.at("clip_threshold_g"), base.metrics.at("clip_threshold_g"));
+  EXPECT_GT(cv::norm(strong.image, base.image, cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(again.image, base.image, cv::NORM_INF), 0.0);
 }
 
 TEST(ClaheSub, WidensEveryChannelOfADarkLowContrastImageAndRaisesUiqm) {

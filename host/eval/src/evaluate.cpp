@@ -1,0 +1,216 @@
+#include "aie/eval/evaluate.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace aie::eval {
+
+namespace {
+
+// Index of the pose in `tr` nearest in time to `ts`, or -1 if none within max_dt.
+long nearest(const Trajectory& tr, double ts, double max_dt) {
+  const auto& p = tr.poses;
+  auto it = std::lower_bound(p.begin(), p.end(), ts,
+                             [](const StampedPose& a, double t) { return a.timestamp < t; });
+  long best = -1;
+  double best_dt = max_dt;
+  for (auto c : {it, it == p.begin() ? it : it - 1}) {
+    if (c == p.end()) continue;
+    const double dt = std::abs(c->timestamp - ts);
+    if (dt <= best_dt) {
+      best_dt = dt;
+      best = static_cast<long>(c - p.begin());
+    }
+  }
+  return best;
+}
+
+double rotation_angle_deg(const Eigen::Matrix3d& R) {
+  // Via the quaternion: accurate for tiny angles, unlike acos((tr R - 1) / 2).
+  const Eigen::Quaterniond q(R);
+  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())) * 180.0 / 3.141592653589793;
+}
+
+void json_stats(std::ostream& o, const std::string& prefix, const std::string& suffix, const ErrorStats& s) {
+  o << "\"" << prefix << "rms" << suffix << "\": " << s.rms << ", \"" << prefix << "mean" << suffix
+    << "\": " << s.mean << ", \"" << prefix << "median" << suffix << "\": " << s.median << ", \"" << prefix
+    << "std" << suffix << "\": " << s.std << ", \"" << prefix << "min" << suffix << "\": " << s.min << ", \""
+    << prefix << "max" << suffix << "\": " << s.max << ", ";
+}
+
+}  // namespace
+
+Alignment parse_alignment(const std::string& n) {
+  if (n == "none") return Alignment::none;
+  if (n == "se3") return Alignment::se3;
+  if (n == "sim3") return Alignment::sim3;
+  throw std::invalid_argument("unknown alignment '" + n + "' (known: sim3, se3, none)");
+}
+
+const char* alignment_name(Alignment a) {
+  switch (a) {
+    case Alignment::none: return "none";
+    case Alignment::se3: return "se3";
+    case Alignment::sim3: return "sim3";
+  }
+  return "none";
+}
+
+DeltaUnit parse_delta_unit(const std::string& n) {
+  if (n == "frames" || n == "f") return DeltaUnit::frames;
+  if (n == "meters" || n == "m") return DeltaUnit::meters;
+  if (n == "seconds" || n == "s") return DeltaUnit::seconds;
+  throw std::invalid_argument("unknown RPE delta unit '" + n + "' (known: frames, m, s)");
+}
+
+ErrorStats error_stats(std::vector<double> v) {
+  ErrorStats s;
+  s.count = v.size();
+  if (v.empty()) return s;
+  const double n = static_cast<double>(v.size());
+  double sum = 0, sq = 0;
+  for (double x : v) {
+    sum += x;
+    sq += x * x;
+  }
+  s.mean = sum / n;
+  s.rms = std::sqrt(sq / n);
+  s.std = std::sqrt(std::max(0.0, sq / n - s.mean * s.mean));  // population std, as numpy / evo
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  const size_t m = v.size() / 2;
+  s.median = v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  return s;
+}
+
+EvalResult evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptions& o) {
+  if (!(o.max_dt >= 0)) throw std::invalid_argument("evaluate: max_dt must be >= 0");
+  if (!(o.rpe_delta > 0)) throw std::invalid_argument("evaluate: the RPE delta must be > 0");
+  if (est.empty()) throw std::invalid_argument("evaluate: the estimate has no poses");
+  if (gt.empty()) throw std::invalid_argument("evaluate: the ground truth has no poses");
+  EvalResult r;
+  r.options = o;
+  r.estimate_poses = est.size();
+  r.groundtruth_poses = gt.size();
+
+  // Association as evo: each pose of the shorter trajectory takes the nearest
+  // pose in time of the longer one, if within max_dt.
+  std::vector<std::pair<size_t, size_t>> pairs;  // (estimate index, ground-truth index)
+  const bool est_shorter = est.size() <= gt.size();
+  const Trajectory& shorter = est_shorter ? est : gt;
+  const Trajectory& longer = est_shorter ? gt : est;
+  for (size_t i = 0; i < shorter.size(); ++i) {
+    const long j = nearest(longer, shorter.poses[i].timestamp, o.max_dt);
+    if (j < 0) continue;
+    pairs.emplace_back(est_shorter ? i : static_cast<size_t>(j), est_shorter ? static_cast<size_t>(j) : i);
+  }
+  r.matched = pairs.size();
+  if (pairs.size() < 3)
+    throw std::invalid_argument("evaluate: only " + std::to_string(pairs.size()) +
+                                " poses match in time (max_dt " + std::to_string(o.max_dt) +
+                                " s); check the timestamps of both trajectories");
+
+  const size_t n = pairs.size();
+  Eigen::Matrix3Xd src(3, n), dst(3, n);
+  for (size_t k = 0; k < n; ++k) {
+    src.col(static_cast<long>(k)) = est.poses[pairs[k].first].t;
+    dst.col(static_cast<long>(k)) = gt.poses[pairs[k].second].t;
+  }
+  Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
+  if (o.align != Alignment::none) S = Eigen::umeyama(src, dst, o.align == Alignment::sim3);
+  const Eigen::Matrix3d sR = S.block<3, 3>(0, 0);
+  const double scale = std::cbrt(sR.determinant());
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw std::invalid_argument("evaluate: degenerate alignment (the estimate does not move?)");
+  const Eigen::Matrix3d R = sR / scale;
+  const Eigen::Vector3d t = S.block<3, 1>(0, 3);
+  r.alignment = S;
+  r.scale = scale;
+
+  // ATE (translation part), evo's APE.
+  std::vector<Eigen::Isometry3d> P(n), Q(n);  // aligned estimate, ground truth
+  for (size_t k = 0; k < n; ++k) {
+    const StampedPose& e = est.poses[pairs[k].first];
+    const StampedPose& g = gt.poses[pairs[k].second];
+    P[k].setIdentity();
+    P[k].linear() = R * e.q.toRotationMatrix();
+    P[k].translation() = sR * e.t + t;
+    Q[k] = g.matrix();
+    r.times.push_back(g.timestamp);
+    r.gt_positions.push_back(g.t);
+    r.est_positions.push_back(P[k].translation());
+    r.ate_errors.push_back((P[k].translation() - g.t).norm());
+  }
+  r.ate = error_stats(r.ate_errors);
+
+  // RPE: consecutive pairs of ids spaced by the delta (frames, path metres on
+  // the ground truth, or seconds), E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j).
+  std::vector<size_t> ids;
+  if (o.rpe_unit == DeltaUnit::frames) {
+    const size_t step = std::max<size_t>(1, static_cast<size_t>(std::lround(o.rpe_delta)));
+    for (size_t k = 0; k < n; k += step) ids.push_back(k);
+  } else {
+    double accumulated = 0;
+    for (size_t k = 1; k < n; ++k) {
+      accumulated += o.rpe_unit == DeltaUnit::meters ? (P[k].translation() - P[k - 1].translation()).norm()
+                                                      : r.times[k] - r.times[k - 1];
+      if (accumulated >= o.rpe_delta) {
+        ids.push_back(k);
+        accumulated = 0;
+      }
+    }
+  }
+  std::vector<double> rpe_t, rpe_r;
+  for (size_t k = 0; k + 1 < ids.size(); ++k) {
+    const size_t i = ids[k], j = ids[k + 1];
+    const Eigen::Isometry3d E = (Q[i].inverse() * Q[j]).inverse() * (P[i].inverse() * P[j]);
+    rpe_t.push_back(E.translation().norm());
+    rpe_r.push_back(rotation_angle_deg(E.linear()));
+  }
+  r.rpe_trans = error_stats(rpe_t);
+  r.rpe_rot = error_stats(rpe_r);
+
+  // Coverage of the ground truth's time span: the time between consecutive
+  // matched estimate poses counts unless the gap is a tracking loss (longer
+  // than coverage_gap, by default 5x the median estimate period).
+  std::vector<double> gaps;
+  for (size_t k = 1; k < n; ++k) gaps.push_back(r.times[k] - r.times[k - 1]);
+  double gap_limit = o.coverage_gap;
+  if (gap_limit <= 0) {
+    std::vector<double> sorted = gaps;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    gap_limit = std::max(5.0 * sorted[sorted.size() / 2], 2.0 * o.max_dt);
+  }
+  r.coverage_gap = gap_limit;
+  const double span = gt.poses.back().timestamp - gt.poses.front().timestamp;
+  double covered = 0;
+  for (double g : gaps)
+    if (g <= gap_limit) covered += g;
+  r.coverage = span > 0 ? std::min(1.0, covered / span) : 1.0;
+  return r;
+}
+
+std::string to_json(const EvalResult& r) {
+  std::ostringstream o;
+  o << std::setprecision(10) << "{";
+  json_stats(o, "ate_", "", r.ate);
+  json_stats(o, "rpe_trans_", "", r.rpe_trans);
+  json_stats(o, "rpe_rot_", "_deg", r.rpe_rot);
+  const char* unit = r.options.rpe_unit == DeltaUnit::frames ? "frames"
+                     : r.options.rpe_unit == DeltaUnit::meters ? "m" : "s";
+  o << "\"rpe_pairs\": " << r.rpe_trans.count << ", \"matched\": " << r.matched << ", \"estimate_poses\": "
+    << r.estimate_poses << ", \"groundtruth_poses\": " << r.groundtruth_poses << ", \"coverage\": " << r.coverage
+    << ", \"coverage_gap\": " << r.coverage_gap << ", \"scale\": " << r.scale << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
+    << r.options.max_dt << ", \"rpe_delta\": " << r.options.rpe_delta << ", \"rpe_unit\": \"" << unit << "\"}";
+  return o.str();
+}
+
+}  // namespace aie::eval

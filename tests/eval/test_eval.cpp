@@ -1,0 +1,256 @@
+#include "aie/eval/evaluate.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <sys/stat.h>
+
+using namespace aie::eval;
+
+namespace {
+
+const std::string kFixtures = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/trajectories/";
+const std::string kEvoData = std::string(AIE_SHARED_DATA_DIR) + "/trajectories/evo_testdata/";
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+// A smooth, non-planar ground truth at 30 Hz.
+Trajectory make_groundtruth(int n) {
+  Trajectory gt;
+  for (int i = 0; i < n; ++i) {
+    const double t = i / 30.0;
+    StampedPose p;
+    p.timestamp = 100.0 + t;
+    p.t = Eigen::Vector3d(std::cos(0.5 * t) * 2.0, std::sin(0.7 * t) * 1.5, 0.3 * std::sin(1.3 * t));
+    p.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.4 * t, Eigen::Vector3d(0.2, 0.3, 1.0).normalized()));
+    gt.poses.push_back(p);
+  }
+  return gt;
+}
+
+// Applies x -> s R x + t to positions and R to orientations.
+Trajectory transformed(const Trajectory& tr, double s, const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+  Trajectory out = tr;
+  for (auto& p : out.poses) {
+    p.t = s * R * p.t + t;
+    p.q = Eigen::Quaterniond(R * p.q.toRotationMatrix());
+  }
+  return out;
+}
+
+std::string error_of(const std::string& file) {
+  try {
+    read_trajectory(kFixtures + file);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(EvalStats, MatchNumpyDefinitions) {
+  const ErrorStats s = error_stats({1, 2, 3, 4});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(7.5));
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(1.25));  // population std
+  EXPECT_DOUBLE_EQ(s.min, 1);
+  EXPECT_DOUBLE_EQ(s.max, 4);
+}
+
+TEST(Eval, RecoversAKnownSimilarityExactly) {
+  const Trajectory gt = make_groundtruth(300);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  // The estimate lives in its own frame with its own scale (monocular SLAM).
+  const Trajectory est = transformed(gt, 0.37, R, Eigen::Vector3d(3, -1, 2));
+  EvalOptions o;
+  const EvalResult r = evaluate(est, gt, o);
+  EXPECT_EQ(r.matched, 300u);
+  EXPECT_LT(r.ate.rms, 1e-9);
+  EXPECT_NEAR(r.scale, 1 / 0.37, 1e-9);
+  EXPECT_LT(r.rpe_rot.max, 1e-6);  // degrees
+  EXPECT_NEAR(r.coverage, 1.0, 1e-12);
+  // Without scale the error is large; without alignment larger still.
+  o.align = Alignment::se3;
+  const double se3 = evaluate(est, gt, o).ate.rms;
+  o.align = Alignment::none;
+  EXPECT_GT(se3, 0.3);
+  EXPECT_GT(evaluate(est, gt, o).ate.rms, se3);
+}
+
+TEST(Eval, AteEqualsTheKnownNoiseAfterAlignment) {
+  const Trajectory gt = make_groundtruth(600);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  Trajectory noisy = gt;
+  double sq = 0;
+  for (auto& p : noisy.poses) {
+    const Eigen::Vector3d n(noise(rng), noise(rng), noise(rng));
+    p.t += n;
+    sq += n.squaredNorm();
+  }
+  const double noise_rms = std::sqrt(sq / noisy.size());
+  // Without alignment the ATE is exactly the noise.
+  EvalOptions o;
+  o.align = Alignment::none;
+  EXPECT_NEAR(evaluate(noisy, gt, o).ate.rms, noise_rms, 1e-12);
+  // Hidden behind a similarity, Umeyama recovers it; the least-squares fit
+  // absorbs a little of the noise (7 of 1800 degrees of freedom).
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-1.1, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Trajectory est = transformed(noisy, 2.5, R, Eigen::Vector3d(-4, 0.5, 9));
+  o.align = Alignment::sim3;
+  const EvalResult r = evaluate(est, gt, o);
+  EXPECT_NEAR(r.ate.rms, noise_rms, 0.01 * noise_rms);
+  EXPECT_NEAR(r.scale, 0.4, 0.004);
+}
+
+TEST(Eval, RpeMeasuresAKnownDrift) {
+  const Trajectory gt = make_groundtruth(200);
+  Trajectory est = gt;
+  const Eigen::Vector3d drift(0.003, -0.004, 0.0);  // 5 mm per frame, in the world frame
+  for (size_t i = 0; i < est.size(); ++i) est.poses[i].t += drift * static_cast<double>(i);
+  EvalOptions o;
+  o.align = Alignment::none;
+  const EvalResult r = evaluate(est, gt, o);
+  EXPECT_NEAR(r.rpe_trans.mean, 0.005, 1e-12);
+  EXPECT_NEAR(r.rpe_trans.max, 0.005, 1e-12);
+  EXPECT_EQ(r.rpe_trans.count, 199u);
+  o.rpe_delta = 10;
+  const EvalResult r10 = evaluate(est, gt, o);
+  EXPECT_NEAR(r10.rpe_trans.mean, 0.05, 1e-12);
+  EXPECT_EQ(r10.rpe_trans.count, 19u);
+}
+
+TEST(Eval, AssociatesByTimestampAndReportsCoverage) {
+  const Trajectory gt = make_groundtruth(300);
+  Trajectory est;
+  // Estimate only for the first half, at 10 Hz, stamped 4 ms late.
+  for (size_t i = 0; i < 150; i += 3) {
+    StampedPose p = gt.poses[i];
+    p.timestamp += 0.004;
+    est.poses.push_back(p);
+  }
+  EvalOptions o;
+  o.max_dt = 0.01;
+  EvalResult r = evaluate(est, gt, o);
+  EXPECT_EQ(r.matched, 50u);
+  EXPECT_LT(r.ate.rms, 1e-9);
+  // 49 gaps of 0.1 s over a ground-truth span of 299 / 30 s.
+  EXPECT_NEAR(r.coverage, 4.9 / (299.0 / 30.0), 1e-9);
+  // A tracking loss: drop the estimate between 2 s and 4 s.
+  Trajectory lost;
+  for (const auto& p : est.poses)
+    if (p.timestamp - 100.0 < 2.0 || p.timestamp - 100.0 > 4.0) lost.poses.push_back(p);
+  const EvalResult rl = evaluate(lost, gt, o);
+  EXPECT_NEAR(rl.coverage, r.coverage - 2.1 / (299.0 / 30.0), 0.011);
+  o.max_dt = 0.001;
+  EXPECT_THROW(evaluate(est, gt, o), std::invalid_argument);  // nothing matches
+}
+
+TEST(EvalIo, ReadsTumKittiAndEurocAndRoundTrips) {
+  const Trajectory tum = read_trajectory(kFixtures + "small_tum.txt");
+  ASSERT_EQ(tum.size(), 4u);
+  EXPECT_DOUBLE_EQ(tum.poses[2].t.y(), 0.01);
+  EXPECT_NEAR(tum.poses[3].q.z(), 0.0998334, 1e-6);
+  const Trajectory kitti = read_kitti(kFixtures + "small_kitti.txt", kFixtures + "small_kitti_times.txt");
+  ASSERT_EQ(kitti.size(), 3u);
+  EXPECT_DOUBLE_EQ(kitti.poses[2].timestamp, 0.2);
+  EXPECT_DOUBLE_EQ(kitti.poses[1].t.x(), 0.5);
+  EXPECT_NEAR(Eigen::AngleAxisd(kitti.poses[2].q).angle(), 0.1, 1e-6);
+  EXPECT_EQ(read_trajectory(kFixtures + "small_kitti.txt").size(), 3u);  // detected, 10 fps stamps
+  const Trajectory euroc = read_trajectory(kFixtures + "small_euroc.csv");
+  ASSERT_EQ(euroc.size(), 2u);
+  EXPECT_NEAR(euroc.poses[1].timestamp - euroc.poses[0].timestamp, 0.05, 1e-6);
+  EXPECT_NEAR(euroc.poses[1].q.w(), 0.7071068, 1e-6);
+
+  const std::string out = std::string(AIE_BINARY_DIR) + "/test_eval_roundtrip.txt";
+  write_tum(tum, out);
+  const Trajectory back = read_tum(out);
+  ASSERT_EQ(back.size(), tum.size());
+  for (size_t i = 0; i < tum.size(); ++i) {
+    EXPECT_NEAR(back.poses[i].timestamp, tum.poses[i].timestamp, 1e-6);
+    EXPECT_LT((back.poses[i].t - tum.poses[i].t).norm(), 1e-8);
+    EXPECT_LT(back.poses[i].q.angularDistance(tum.poses[i].q), 1e-7);
+  }
+  std::remove(out.c_str());
+}
+
+TEST(EvalIo, BadFilesNameThePathAndLine) {
+  EXPECT_NE(error_of("bad_number.txt").find("bad_number.txt:3"), std::string::npos) << error_of("bad_number.txt");
+  EXPECT_NE(error_of("bad_number.txt").find("'zero'"), std::string::npos);
+  EXPECT_NE(error_of("bad_columns.txt").find("bad_columns.txt:2"), std::string::npos) << error_of("bad_columns.txt");
+  EXPECT_NE(error_of("zero_quaternion.txt").find(":2: the quaternion is zero"), std::string::npos);
+  EXPECT_NE(error_of("backwards_time.txt").find(":2: timestamp"), std::string::npos);
+  EXPECT_NE(error_of("missing.txt").find("cannot be opened"), std::string::npos);
+  EXPECT_THROW(parse_alignment("affine"), std::invalid_argument);
+}
+
+TEST(EvalPlot, WritesAReadablePng) {
+  const Trajectory gt = make_groundtruth(100);
+  const Trajectory est = transformed(gt, 2.0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(1, 1, 1));
+  const EvalResult r = evaluate(est, gt, EvalOptions{});
+  const std::string png = std::string(AIE_BINARY_DIR) + "/test_eval_plot.png";
+  plot_result(r, gt, png, "synthetic");
+  const cv::Mat img = cv::imread(png);
+  ASSERT_FALSE(img.empty());
+  EXPECT_GE(img.cols, 1000);
+  cv::Mat grey;
+  cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(grey < 128), 2000);  // axes, labels and curves were drawn
+  std::remove(png.c_str());
+}
+
+// evo's stored results for KITTI 00 (res_files/*.zip, stats.json).
+TEST(EvalEvo, Kitti00MatchesEvoApeAndRpe) {
+  if (!exists(kEvoData + "KITTI_00_gt.txt")) GTEST_SKIP() << "shared data not found at " << kEvoData;
+  const Trajectory gt = read_kitti(kEvoData + "KITTI_00_gt.txt");
+  struct Case { const char* file; double ape_rmse, ape_mean, ape_median, ape_std, ape_max; double rpe_rmse, rpe_mean, rpe_max; };
+  const Case cases[] = {
+      {"KITTI_00_ORB.txt", 1.3034497145650266, 1.1569971285389768, 1.065624769555848, 0.6002822693968323,
+       3.587949120678954, 0.22626134329310163, 0.16901737200653275, 1.2722090778658726},
+      {"KITTI_00_SPTAM.txt", 3.738487907582613, 3.4909766330848684, 3.6425846417432637, 1.3376748418045645,
+       7.7689774065713175, 0.27607109043606004, 0.22284797909537604, 1.2065944255781629}};
+  for (const Case& c : cases) {
+    const Trajectory est = read_kitti(kEvoData + c.file);
+    EvalOptions o;
+    o.align = Alignment::se3;  // evo_ape kitti ... -a
+    o.rpe_delta = 10;          // evo_rpe kitti ... --delta 10 --delta_unit m
+    o.rpe_unit = DeltaUnit::meters;
+    const EvalResult r = evaluate(est, gt, o);
+    EXPECT_EQ(r.matched, 4541u);
+    EXPECT_NEAR(r.ate.rms, c.ape_rmse, 1e-6) << c.file;
+    EXPECT_NEAR(r.ate.mean, c.ape_mean, 1e-6) << c.file;
+    EXPECT_NEAR(r.ate.median, c.ape_median, 1e-6) << c.file;
+    EXPECT_NEAR(r.ate.std, c.ape_std, 1e-6) << c.file;
+    EXPECT_NEAR(r.ate.max, c.ape_max, 1e-6) << c.file;
+    EXPECT_NEAR(r.rpe_trans.rms, c.rpe_rmse, 1e-6) << c.file;
+    EXPECT_NEAR(r.rpe_trans.mean, c.rpe_mean, 1e-6) << c.file;
+    EXPECT_NEAR(r.rpe_trans.max, c.rpe_max, 1e-6) << c.file;
+  }
+}
+
+// No stored evo numbers for these: ORB-SLAM monocular keyframes are known to
+// be accurate to about a centimetre on both sequences after Sim(3) alignment.
+TEST(EvalEvo, TumOrbMonocularKeyframesAreCentimetreAccurate) {
+  if (!exists(kEvoData + "freiburg1_xyz-groundtruth.txt")) GTEST_SKIP() << "shared data not found at " << kEvoData;
+  const EvalResult fr1 = evaluate(read_tum(kEvoData + "freiburg1_xyz-ORB_kf_mono.txt"),
+                                  read_tum(kEvoData + "freiburg1_xyz-groundtruth.txt"), EvalOptions{});
+  EXPECT_EQ(fr1.matched, 32u);
+  EXPECT_GT(fr1.ate.rms, 0.002);
+  EXPECT_LT(fr1.ate.rms, 0.02);
+  const EvalResult fr2 = evaluate(read_tum(kEvoData + "fr2_desk_ORB_kf_mono.txt"),
+                                  read_tum(kEvoData + "fr2_desk_groundtruth.txt"), EvalOptions{});
+  EXPECT_GT(fr2.matched, 100u);
+  EXPECT_LT(fr2.ate.rms, 0.02);
+  EXPECT_GT(fr2.scale, 1.0);  // monocular maps have arbitrary scale
+}

@@ -1,0 +1,1 @@
+aie_add_test(test_dataset SOURCES test_dataset.cpp LIBS aie_dataset ${OpenCV_LIBS})

@@ -1,0 +1,154 @@
+#include "aie/dataset/sequence.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+using namespace aie::dataset;
+
+namespace {
+
+const std::string kData = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/datasets/";
+
+std::vector<Frame> read_all(SequenceReader& r) {
+  std::vector<Frame> frames;
+  Frame f;
+  while (r.next(f)) frames.push_back(f);
+  return frames;
+}
+
+std::string open_error(const std::string& path, const OpenOptions& o = {}) {
+  try {
+    open_sequence(path, o);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+OpenOptions quiet_options(std::vector<FrameIssue>* seen) {
+  OpenOptions o;
+  o.on_issue = [seen](const FrameIssue& i) { seen->push_back(i); };
+  return o;
+}
+
+}  // namespace
+
+TEST(Dataset, ReadsATumFolderWithGroundTruthAndCamera) {
+  auto r = open_sequence(kData + "tum_small");
+  EXPECT_EQ(r->format(), Format::tum);
+  EXPECT_EQ(r->size(), 4u);
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 4u);
+  EXPECT_DOUBLE_EQ(frames[2].timestamp, 0.1);
+  EXPECT_EQ(frames[3].index, 3);
+  EXPECT_NE(frames[1].path.find("rgb/000001.png"), std::string::npos);
+  EXPECT_EQ(frames[0].image.cols, 64);
+  EXPECT_EQ(frames[0].image.type(), CV_8UC3);
+  ASSERT_TRUE(r->has_groundtruth());
+  EXPECT_EQ(r->groundtruth().size(), 4u);
+  ASSERT_TRUE(r->camera().has_value());
+  EXPECT_NEAR(r->camera()->fx, 61.5370616, 1e-6);
+  EXPECT_DOUBLE_EQ(r->fps(), 20.0);
+  EXPECT_TRUE(r->issues().empty());
+}
+
+TEST(Dataset, BrokenTumFramesAreReportedWithTheirPathAndSkipped) {
+  std::vector<FrameIssue> seen;
+  auto r = open_sequence(kData + "tum_broken", quiet_options(&seen));
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 2u);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].index, 2);
+  EXPECT_NE(seen[0].path.find("000002.png"), std::string::npos);
+  EXPECT_NE(seen[0].reason.find("corrupt"), std::string::npos);
+  EXPECT_EQ(seen[1].index, 3);
+  EXPECT_NE(seen[1].reason.find("not found"), std::string::npos);
+  EXPECT_EQ(r->issues().size(), 2u);
+  EXPECT_FALSE(r->has_groundtruth());
+}
+
+TEST(Dataset, BrokenFramesAreFatalWhenAsked) {
+  OpenOptions o;
+  o.skip_bad_frames = false;
+  auto r = open_sequence(kData + "tum_broken", o);
+  Frame f;
+  ASSERT_TRUE(r->next(f));
+  ASSERT_TRUE(r->next(f));
+  try {
+    r->next(f);
+    FAIL() << "expected the corrupt frame to throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("000002.png"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Dataset, MalformedIndexNamesFileAndLine) {
+  const std::string e = open_error(kData + "tum_bad_index");
+  EXPECT_NE(e.find("rgb.txt:2"), std::string::npos) << e;
+  EXPECT_NE(open_error(kData + "no_such_sequence").find("does not exist"), std::string::npos);
+}
+
+TEST(Dataset, ReadsEurocWithNanosecondStampsAndGroundTruth) {
+  auto r = open_sequence(kData + "euroc_small");
+  EXPECT_EQ(r->format(), Format::euroc);
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_NEAR(frames[1].timestamp - frames[0].timestamp, 0.05, 1e-6);
+  EXPECT_NEAR(frames[0].timestamp, 1403636580.763555580, 1e-6);
+  ASSERT_TRUE(r->has_groundtruth());
+  EXPECT_EQ(r->groundtruth().size(), 2u);
+  // The cam0 folder itself opens too.
+  EXPECT_EQ(read_all(*open_sequence(kData + "euroc_small/mav0/cam0")).size(), 3u);
+}
+
+TEST(Dataset, ImageFolderNeedsAFrameRate) {
+  const std::string e = open_error(kData + "image_folder");
+  EXPECT_NE(e.find("frame rate"), std::string::npos) << e;
+  OpenOptions o;
+  o.fps = 4;
+  auto r = open_sequence(kData + "image_folder", o);
+  EXPECT_EQ(r->format(), Format::image_folder);
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 3u);  // README.txt is not an image
+  EXPECT_DOUBLE_EQ(frames[2].timestamp, 0.5);
+  EXPECT_NE(frames[0].path.find("a.png"), std::string::npos);
+}
+
+TEST(Dataset, ImageFolderTakesFpsFromCameraYamlAndRejectsOddSizes) {
+  std::vector<FrameIssue> seen;
+  auto r = open_sequence(kData + "image_folder_mixed", quiet_options(&seen));
+  EXPECT_DOUBLE_EQ(r->fps(), 20.0);  // from camera.yaml
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 1u);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_NE(seen[0].reason.find("differs"), std::string::npos) << seen[0].reason;
+}
+
+TEST(Dataset, ReadsAVideoFile) {
+  const std::string path = std::string(AIE_BINARY_DIR) + "/test_dataset_video.avi";
+  {
+    cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 15.0, cv::Size(64, 48));
+    if (!w.isOpened()) GTEST_SKIP() << "OpenCV cannot write MJPG/AVI here";
+    for (int i = 0; i < 5; ++i) {
+      cv::Mat img(48, 64, CV_8UC3, cv::Scalar(40 * i, 100, 200 - 30 * i));
+      cv::circle(img, {10 + 8 * i, 24}, 5, cv::Scalar(255, 255, 255), -1);
+      w.write(img);
+    }
+  }
+  auto r = open_sequence(path);
+  EXPECT_EQ(r->format(), Format::video);
+  EXPECT_NEAR(r->fps(), 15.0, 1e-6);
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 5u);
+  EXPECT_NEAR(frames[3].timestamp, 0.2, 1e-9);
+  EXPECT_EQ(frames[4].path, path + "#4");
+  EXPECT_EQ(frames[0].image.cols, 64);
+  std::remove(path.c_str());
+  const std::string bad = kData + "tum_small/rgb.txt";
+  EXPECT_NE(open_error(bad).find("cannot be opened as a video"), std::string::npos) << open_error(bad);
+}

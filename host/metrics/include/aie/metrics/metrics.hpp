@@ -10,6 +10,9 @@
 //   UCIQE - JOU-UIP's UCIQE.py (OpenCV 8-bit Lab / 255, ...)
 // and each deliberate deviation of those codes from the papers' text can be
 // switched to the paper's reading through the options.
+//
+// Thread-safe: UISM and UCIQE keep their frame-sized scratch buffers per
+// thread (thread_local), so repeated calls allocate nothing large.
 #pragma once
 
 #include <opencv2/core.hpp>

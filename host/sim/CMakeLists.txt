@@ -11,3 +11,5 @@ target_link_libraries(aie_sim
   PUBLIC aie_camera Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE Boost::filesystem)
 target_include_directories(aie_sim PUBLIC ${OpenCV_INCLUDE_DIRS})
+# The renderer's inner loops call sqrt/exp per pixel; errno handling only slows them.
+target_compile_options(aie_sim PRIVATE -fno-math-errno)

@@ -67,7 +67,8 @@ Renderer::Renderer(const Scene& scene, const camera::PinholeCamera& camera)
       rays_[static_cast<size_t>(v) * camera.width + u] = camera.unproject({u, v}).cast<float>();
 }
 
-double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, int& surface) const {
+double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, int& surface, double* dhdx,
+                           double* dhdy) const {
   const SceneOptions& pool = scene_.options();
   // Exit of the pool box through a wall.
   double t_wall = kInf;
@@ -82,7 +83,7 @@ double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, i
     // floor cannot close faster than (|d.z| + L |d_xy|) per unit t, so a step
     // of g / that never passes the first intersection. L is the local bound,
     // valid while the step stays within the scene's step reach. Then Newton.
-    const double dxy = std::hypot(d.x(), d.y());
+    const double dxy = std::sqrt(d.x() * d.x() + d.y() * d.y());
     const double max_step = dxy > 0 ? scene_.max_step_reach() / dxy : kInf;
     double t = std::max(0.0, (o.z() - scene_.max_height()) / -d.z());
     bool beyond_wall = false;
@@ -95,8 +96,8 @@ double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, i
       t += std::min(gap / closing, max_step);
     }
     if (!beyond_wall) {
+      double gx = 0, gy = 0;
       for (int k = 0; k < 8; ++k) {
-        double gx, gy;
         const double x = o.x() + t * d.x(), y = o.y() + t * d.y(), z = o.z() + t * d.z();
         const double f = z - scene_.height_and_gradient(x, y, gx, gy);
         if (std::abs(f) < 1e-7) break;
@@ -106,6 +107,8 @@ double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, i
       }
       if (t <= t_wall) {
         surface = kFloor;
+        if (dhdx) *dhdx = gx;  // at the last Newton point, within 0.1 um of the hit
+        if (dhdy) *dhdy = gy;
         return t;
       }
     }
@@ -195,7 +198,8 @@ void Renderer::render(const Eigen::Isometry3d& T_wc, const WaterParams& w, std::
         const double dn = d.norm();
         const Eigen::Vector3d dir = d / dn;
         int surface = kNone;
-        const double t = intersect(o, d, surface);
+        double gx = 0, gy = 0;
+        const double t = intersect(o, d, surface, &gx, &gy);
         const double r = t * dn;
         range_row[u] = static_cast<float>(surface == kNone ? kInf : r);
         id_row[u] = static_cast<uchar>(surface);
@@ -210,8 +214,6 @@ void Renderer::render(const Eigen::Isometry3d& T_wc, const WaterParams& w, std::
           Eigen::Vector3d n;
           cv::Vec3f albedo;
           if (surface == kFloor) {
-            double gx, gy;
-            scene_.height_and_gradient(p.x(), p.y(), gx, gy);
             n = Eigen::Vector3d(-gx, -gy, 1.0).normalized();
             const double footprint = r / (fx * std::max(0.3, -n.dot(dir)));
             albedo = scene_.floor_texture().sample(p.x(), p.y(), footprint);

@@ -75,14 +75,18 @@ inline cv::Vec3f bilinear(const cv::Mat& img, double x, double y) {
 
 cv::Vec3f MipTexture::sample(double u_m, double v_m, double footprint_m) const {
   const int last = static_cast<int>(levels.size()) - 1;
-  double level = std::log2(std::max(footprint_m / texel, 1.0));
+  // Fast log2 (exponent + quadratic mantissa fit, error < 0.01 level): the
+  // level only has to be smooth and monotonic.
+  int exponent = 0;
+  const double mantissa = std::frexp(std::max(footprint_m / texel, 1.0), &exponent) * 2.0 - 1.0;  // [0, 1)
+  double level = (exponent - 1) + mantissa * (1.3465 - 0.3465 * mantissa);
   level = std::min(level, static_cast<double>(last));
   const int l0 = static_cast<int>(level);
   const int l1 = std::min(l0 + 1, last);
   const float w = static_cast<float>(level - l0);
   const double s0 = 1.0 / (texel * std::ldexp(1.0, l0));
   cv::Vec3f a = bilinear(levels[l0], u_m * s0 - 0.5, v_m * s0 - 0.5);
-  if (w > 0.0f && l1 != l0) {
+  if (w > 0.02f && l1 != l0) {  // below 2% the coarser level would not show
     const double s1 = s0 * 0.5;
     const cv::Vec3f b = bilinear(levels[l1], u_m * s1 - 0.5, v_m * s1 - 0.5);
     a = a * (1.0f - w) + b * w;
@@ -206,25 +210,6 @@ void Scene::build_heights(std::uint64_t seed) {
       slope_tiles_[static_cast<size_t>(ty) * tiles_x_ + tx] = m * 1.0001f + 1e-6f;
     }
 }
-
-double Scene::height_and_gradient(double x, double y, double& dhdx, double& dhdy) const {
-  const double inv = 1.0 / options_.height_cell;
-  const double gx = std::clamp(x * inv, 0.0, grid_cols_ - 1.0);
-  const double gy = std::clamp(y * inv, 0.0, grid_rows_ - 1.0);
-  const int c = std::min(static_cast<int>(gx), grid_cols_ - 2);
-  const int r = std::min(static_cast<int>(gy), grid_rows_ - 2);
-  const double fx = gx - c, fy = gy - r;
-  const float* p0 = &heights_[static_cast<size_t>(r) * grid_cols_ + c];
-  const float* p1 = p0 + grid_cols_;
-  const double h00 = p0[0], h10 = p0[1], h01 = p1[0], h11 = p1[1];
-  const double top = h00 + fx * (h10 - h00), bottom = h01 + fx * (h11 - h01);
-  const bool inside_x = x * inv > 0.0 && x * inv < grid_cols_ - 1.0;
-  const bool inside_y = y * inv > 0.0 && y * inv < grid_rows_ - 1.0;
-  dhdx = inside_x ? ((h10 - h00) * (1 - fy) + (h11 - h01) * fy) * inv : 0.0;
-  dhdy = inside_y ? (bottom - top) * inv : 0.0;
-  return top + fy * (bottom - top);
-}
-
 
 void Scene::build_floor_texture(std::uint64_t seed) {
   Rng rng(seed);

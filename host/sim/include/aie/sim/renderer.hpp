@@ -33,8 +33,10 @@ class Renderer {
   void render_geometry(const Eigen::Isometry3d& T_wc, RenderOutput& out) const;
 
   // Intersects the world ray o + t d (t > 0) with the pool; returns the hit
-  // distance t (+inf for none) and the surface id.
-  double intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, int& surface) const;
+  // distance t (+inf for none) and the surface id; for floor hits also the
+  // height gradient there (for shading).
+  double intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, int& surface,
+                   double* dhdx = nullptr, double* dhdy = nullptr) const;
 
   const camera::PinholeCamera& camera() const { return camera_; }
 

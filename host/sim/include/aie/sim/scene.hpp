@@ -60,7 +60,24 @@ class Scene {
     return top + fy * (bottom - top);
   }
   // Height and its gradient (dh/dx, dh/dy) of the same bilinear surface.
-  double height_and_gradient(double x, double y, double& dhdx, double& dhdy) const;
+  double height_and_gradient(double x, double y, double& dhdx, double& dhdy) const {
+    const double sx = x * inv_cell_, sy = y * inv_cell_;
+    const double gx = clamp_to(sx, grid_cols_ - 1.0);
+    const double gy = clamp_to(sy, grid_rows_ - 1.0);
+    const int c = std::min(static_cast<int>(gx), grid_cols_ - 2);
+    const int r = std::min(static_cast<int>(gy), grid_rows_ - 2);
+    const double fx = gx - c, fy = gy - r;
+    const float* p0 = &heights_[static_cast<size_t>(r) * grid_cols_ + c];
+    const float* p1 = p0 + grid_cols_;
+    const double h00 = p0[0], h10 = p0[1], h01 = p1[0], h11 = p1[1];
+    const double top = h00 + fx * (h10 - h00), bottom = h01 + fx * (h11 - h01);
+    // Outside the grid the surface is the clamped border: flat across it.
+    const bool inside_x = sx > 0.0 && sx < grid_cols_ - 1.0;
+    const bool inside_y = sy > 0.0 && sy < grid_rows_ - 1.0;
+    dhdx = inside_x ? ((h10 - h00) * (1 - fy) + (h11 - h01) * fy) * inv_cell_ : 0.0;
+    dhdy = inside_y ? (bottom - top) * inv_cell_ : 0.0;
+    return top + fy * (bottom - top);
+  }
   double max_height() const { return max_height_; }
   // Upper bound on |grad h| over the floor (Lipschitz constant for ray marching).
   double max_slope() const { return max_slope_; }

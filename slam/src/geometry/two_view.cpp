@@ -329,59 +329,75 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
     return result;
   }
   const bool use_h = best_h / (best_h + best_f) > params.homography_ratio;
-  result.used_homography = use_h;
-  const std::vector<bool>& inliers = use_h ? inliers_h : inliers_f;
-  const int n_inliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), true));
-  std::vector<Hypothesis> hypotheses;
-  if (use_h) {
-    hypotheses = motions_from_homography(H21, K);
-    if (hypotheses.empty()) {
-      result.failure = InitFailure::LowParallax;  // a rotation-only homography
-      return result;
-    }
-  } else {
-    hypotheses = motions_from_essential(K.transpose() * F21 * K);
-  }
   const double max_error2 = 4.0 * params.sigma * params.sigma;
-  std::vector<CheckResult> checks;
-  int best = -1, best_good = 0;
-  for (size_t i = 0; i < hypotheses.size(); ++i) {
-    checks.push_back(check_motion(hypotheses[i], x1, x2, inliers, K, max_error2));
-    if (checks.back().good > best_good) {
-      best_good = checks.back().good;
-      best = static_cast<int>(i);
+  // Motion recovery from one model, checked by triangulating its inliers.
+  auto recover = [&](bool homography) {
+    TwoViewResult r = result;
+    r.used_homography = homography;
+    const std::vector<bool>& inliers = homography ? inliers_h : inliers_f;
+    const int n_inliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), true));
+    std::vector<Hypothesis> hypotheses;
+    if (homography) {
+      hypotheses = motions_from_homography(H21, K);
+      if (hypotheses.empty()) {
+        r.failure = InitFailure::LowParallax;  // a rotation-only homography
+        return r;
+      }
+    } else {
+      if (inliers_f.empty()) {
+        r.failure = InitFailure::TooFewMatches;
+        return r;
+      }
+      hypotheses = motions_from_essential(K.transpose() * F21 * K);
     }
+    std::vector<CheckResult> checks;
+    int best = -1, best_good = 0;
+    for (size_t i = 0; i < hypotheses.size(); ++i) {
+      checks.push_back(check_motion(hypotheses[i], x1, x2, inliers, K, max_error2));
+      if (checks.back().good > best_good) {
+        best_good = checks.back().good;
+        best = static_cast<int>(i);
+      }
+    }
+    const int min_good = std::max(static_cast<int>(0.9 * n_inliers), params.min_triangulated);
+    const double similar_ratio = homography ? 0.75 : 0.7;
+    int similar = 0;
+    for (const auto& c : checks)
+      if (c.good > similar_ratio * best_good) ++similar;
+    if (best < 0 || best_good < params.min_triangulated) {
+      r.failure = InitFailure::TooFewTriangulated;
+      return r;
+    }
+    const CheckResult& chosen = checks[best];
+    r.parallax_deg = chosen.parallax_deg;
+    if (chosen.parallax_deg < params.min_parallax_deg) {
+      r.failure = InitFailure::LowParallax;
+      return r;
+    }
+    if (similar > 1) {
+      r.failure = InitFailure::Ambiguous;
+      return r;
+    }
+    if (best_good < min_good) {
+      r.failure = InitFailure::TooFewTriangulated;
+      return r;
+    }
+    r.ok = true;
+    r.R21 = hypotheses[best].R;
+    r.t21 = hypotheses[best].t;
+    r.points = chosen.points;
+    r.triangulated = chosen.good_mask;
+    r.triangulated_count = static_cast<int>(std::count(chosen.good_mask.begin(), chosen.good_mask.end(), true));
+    return r;
+  };
+  TwoViewResult primary = recover(use_h);
+  if (!primary.ok && primary.failure == InitFailure::Ambiguous && params.try_other_model_when_ambiguous) {
+    // A near-planar scene leaves the homography's two-fold ambiguity; the
+    // relief that breaks it is what the fundamental matrix sees (and vice versa).
+    TwoViewResult other = recover(!use_h);
+    if (other.ok) return other;
   }
-  const int min_good = std::max(static_cast<int>(0.9 * n_inliers), params.min_triangulated);
-  const double similar_ratio = use_h ? 0.75 : 0.7;
-  int similar = 0;
-  for (const auto& c : checks)
-    if (c.good > similar_ratio * best_good) ++similar;
-  if (best < 0 || best_good < params.min_triangulated) {
-    result.failure = InitFailure::TooFewTriangulated;
-    return result;
-  }
-  const CheckResult& chosen = checks[best];
-  result.parallax_deg = chosen.parallax_deg;
-  if (chosen.parallax_deg < params.min_parallax_deg) {
-    result.failure = InitFailure::LowParallax;
-    return result;
-  }
-  if (similar > 1) {
-    result.failure = InitFailure::Ambiguous;
-    return result;
-  }
-  if (best_good < min_good) {
-    result.failure = InitFailure::TooFewTriangulated;
-    return result;
-  }
-  result.ok = true;
-  result.R21 = hypotheses[best].R;
-  result.t21 = hypotheses[best].t;
-  result.points = chosen.points;
-  result.triangulated = chosen.good_mask;
-  result.triangulated_count = static_cast<int>(std::count(chosen.good_mask.begin(), chosen.good_mask.end(), true));
-  return result;
+  return primary;
 }
 
 }  // namespace aie::slam

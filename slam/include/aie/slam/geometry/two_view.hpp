@@ -30,6 +30,8 @@ struct TwoViewParams {
   int min_triangulated = 50;
   double homography_ratio = 0.45;  // choose H when SH / (SH + SF) > this
   uint64_t seed = 0;
+  // When the chosen model's motions are ambiguous, try the other model's.
+  bool try_other_model_when_ambiguous = true;
 };
 
 struct TwoViewResult {

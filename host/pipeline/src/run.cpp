@@ -62,19 +62,22 @@ double path_length(const aie::eval::Trajectory& t) {
 }
 
 // The camera, in the order of precedence the user expects.
-aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mission& m, const std::string& dataset_camera,
-                                       std::string& source) {
+aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mission& m,
+                                       const aie::dataset::SequenceReader& seq, std::string& source) {
   if (!o.camera.empty()) {
     source = o.camera;
-  } else if (!m.camera_path().empty()) {
-    source = m.camera_path();
-  } else if (!dataset_camera.empty()) {
-    source = dataset_camera;
-  } else {
-    throw std::runtime_error("no camera: give --camera FILE, set camera in the mission, or put a camera.yaml in " +
-                             o.dataset);
+    return aie::camera::load_camera_yaml(source);
   }
-  return aie::camera::load_camera_yaml(source);
+  if (!m.camera_path().empty()) {
+    source = m.camera_path();
+    return aie::camera::load_camera_yaml(source);
+  }
+  if (seq.camera()) {
+    source = (fs::path(o.dataset) / "camera.yaml").string();
+    return *seq.camera();
+  }
+  throw std::runtime_error("no camera: give --camera FILE, set camera in the mission, or put a camera.yaml in " +
+                           o.dataset);
 }
 
 aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o) {
@@ -114,7 +117,7 @@ RunSummary run(const RunOptions& o) {
   dopts.skip_bad_frames = o.skip_bad_frames;
   auto seq = aie::dataset::open_sequence(o.dataset, dopts);
   std::string camera_source;
-  const auto camera = pick_camera(o, mission, seq->camera_path(), camera_source);
+  const auto camera = pick_camera(o, mission, *seq, camera_source);
 
   fs::create_directories(o.out_dir);
   const fs::path out(o.out_dir);
@@ -130,7 +133,7 @@ RunSummary run(const RunOptions& o) {
   aie::dataset::Frame frame;
   double first_ts = NAN, last_ts = NAN;
   int64_t n = 0;
-  const int64_t expected = seq->size_hint();
+  const int64_t expected = static_cast<int64_t>(seq->size());
   while ((o.max_frames < 0 || n < o.max_frames) && seq->next(frame)) {
     if (std::isnan(first_ts)) first_ts = frame.timestamp;
     last_ts = frame.timestamp;
@@ -194,7 +197,7 @@ RunSummary run(const RunOptions& o) {
 
   sum.frames_total = static_cast<int>(n);
   sum.frames_tracked = stats.frames_tracked;
-  sum.frames_skipped = static_cast<int>(seq->skipped());
+  sum.frames_skipped = static_cast<int>(seq->issues().size());
   sum.init_time_s = stats.init_time_s;
   sum.tracking_duration_s = stats.tracking_duration_s;
   sum.keyframes = stats.keyframes;
@@ -232,7 +235,7 @@ RunSummary run(const RunOptions& o) {
   m.add("labels", labels);
 
   if (!seq->groundtruth_path().empty()) {
-    const auto gt = aie::eval::read_trajectory(seq->groundtruth_path());
+    const auto gt = seq->groundtruth();
     sum.distance_travelled_m = path_length(gt);
     m.add("distance_travelled_m", sum.distance_travelled_m);
     const auto est = to_trajectory(traj, main_map);

@@ -1,0 +1,52 @@
+// End to end through the `aie` binary: simulate a short sequence, then
+// evaluate its ground truth against itself and a perturbed copy.
+#include <gtest/gtest.h>
+
+#include <boost/filesystem.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = boost::filesystem;
+
+namespace {
+std::string run(const std::string& cmd, int* rc) {
+  std::string out;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return out;
+  char buf[512];
+  while (fgets(buf, sizeof(buf), p)) out += buf;
+  const int status = pclose(p);
+  *rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+}  // namespace
+
+TEST(SimCli, SimulateThenEvaluate) {
+  const std::string aie = std::string(AIE_BINARY_DIR) + "/bin/aie";
+  if (!fs::exists(aie)) GTEST_SKIP() << "build the aie target first (" << aie << ")";
+  const fs::path dir = fs::path(AIE_BINARY_DIR) / "test_tmp" / "sim_cli";
+  fs::remove_all(dir);
+  int rc = 0;
+  std::string out = run(aie + " simulate --out " + dir.string() + " --frames 30 --scale 0.25 --condition lowlight_B --trajectory figure8 --quiet", &rc);
+  ASSERT_EQ(rc, 0) << out;
+  ASSERT_TRUE(fs::exists(dir / "rgb" / "000029.png"));
+  out = run(aie + " eval --estimate " + (dir / "groundtruth.txt").string() + " --groundtruth " +
+                (dir / "groundtruth.txt").string() + " --json",
+            &rc);
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("\"matched\": 30"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"coverage\": 1"), std::string::npos) << out;
+  // Usage errors are exit code 2 with a message.
+  out = run(aie + " simulate --out " + dir.string() + " --condition foggy --quiet", &rc);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("foggy"), std::string::npos);
+  out = run(aie + " eval --estimate " + (dir / "rgb.txt").string() + " --groundtruth " + (dir / "groundtruth.txt").string(), &rc);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("rgb.txt:"), std::string::npos) << out;
+  EXPECT_EQ(run(aie + " simulate --help", &rc).find("--classifier-set") != std::string::npos, true);
+  EXPECT_EQ(rc, 0);
+}

@@ -23,3 +23,9 @@ if(TARGET aie_sim)
   target_link_libraries(bench_slam PRIVATE aie_sim)
   target_compile_definitions(bench_slam PRIVATE AIE_HAVE_SIM)
 endif()
+
+# bench_slam_steps: Google Benchmark of extraction, pose-only BA and local BA.
+if(TARGET benchmark::benchmark)
+  add_executable(bench_slam_steps bench_slam_steps.cpp)
+  target_link_libraries(bench_slam_steps PRIVATE aie_slam aie_slam_testing benchmark::benchmark)
+endif()

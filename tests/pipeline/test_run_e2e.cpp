@@ -1,0 +1,205 @@
+// aie run end to end on simulated sequences: outputs in the field's formats,
+// the same trajectory twice in deterministic mode, and clear endings for
+// sequences without ground truth, with a bad frame, or that never initialise.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include <boost/filesystem.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "aie/camera/pinhole_camera.hpp"
+#include "aie/eval/trajectory.hpp"
+#include "aie/pipeline/run.hpp"
+#include "aie/sim/simulate.hpp"
+
+namespace fs = boost::filesystem;
+using aie::pipeline::RunOptions;
+
+namespace {
+
+// Removed when the test process ends (CTest runs each test in its own process).
+struct WorkDir {
+  fs::path path = fs::temp_directory_path() / fs::unique_path("aie-run-e2e-%%%%-%%%%");
+  WorkDir() { fs::create_directories(path); }
+  ~WorkDir() {
+    boost::system::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+fs::path work_dir() {
+  static const WorkDir dir;
+  return dir.path;
+}
+
+// One normal-water loop, rendered once for all tests.
+const fs::path& normal_sequence() {
+  static const fs::path seq = [] {
+    aie::sim::SimulateOptions o;
+    o.out_dir = (work_dir() / "normal").string();
+    o.condition = "normal";
+    o.trajectory.frames = 100;
+    o.seed = 5;
+    aie::sim::simulate_sequence(o);
+    return fs::path(o.out_dir);
+  }();
+  return seq;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p.string());
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+RunOptions options(const fs::path& dataset, const std::string& out, const std::string& mission = "baseline") {
+  RunOptions o;
+  o.mission = mission;
+  o.dataset = dataset.string();
+  o.out_dir = (work_dir() / out).string();
+  o.deterministic = true;
+  o.quiet = true;
+  o.plugin_paths = {AIE_PLUGIN_DIR};
+  return o;
+}
+
+}  // namespace
+
+TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
+  const auto o = options(normal_sequence(), "baseline");
+  const auto s = aie::pipeline::run(o);
+  EXPECT_EQ(s.frames_total, 100);
+  EXPECT_GE(s.init_time_s, 0.0);
+  EXPECT_LE(s.init_time_s, 1.5);
+  EXPECT_GE(s.frames_tracked, 85);
+  ASSERT_TRUE(s.has_ate);
+  EXPECT_LT(s.ate.ate.rms, 0.01 * s.distance_travelled_m) << "ATE RMS " << s.ate.ate.rms;
+
+  const fs::path out(o.out_dir);
+  for (const char* f : {"trajectory.txt", "keyframes.txt", "metrics.json", "frames.csv", "map.ply"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // TUM trajectory readable by the evaluator (and so by evo).
+  const auto traj = aie::eval::read_tum((out / "trajectory.txt").string());
+  EXPECT_GE(static_cast<int>(traj.size()), s.frames_tracked);  // and the first keyframe of the initialisation
+  EXPECT_LE(static_cast<int>(traj.size()), s.frames_tracked + 1);
+  const std::string metrics = slurp(out / "metrics.json");
+  for (const char* key : {"\"frames_total\":100", "\"frames_tracked\":", "\"init_time_s\":", "\"tracking_duration_s\":",
+                          "\"keyframes\":", "\"map_points\":", "\"maps\":1", "\"fps\":", "\"peak_rss_mb\":",
+                          "\"ate_rms\":", "\"ate_mean\":"})
+    EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
+  // frames.csv: a header and one row per frame.
+  std::ifstream csv((out / "frames.csv").string());
+  std::string line;
+  int rows = -1;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 100);
+  // map.ply: the header's vertex count is the map's point count.
+  EXPECT_NE(slurp(out / "map.ply").find("element vertex " + std::to_string(s.map_points) + "\n"), std::string::npos);
+}
+
+TEST(RunE2E, DeterministicModeGivesTheSameTrajectoryTwice) {
+  auto a = options(normal_sequence(), "det_a");
+  auto b = options(normal_sequence(), "det_b");
+  a.max_frames = b.max_frames = 60;
+  aie::pipeline::run(a);
+  aie::pipeline::run(b);
+  const std::string ta = slurp(fs::path(a.out_dir) / "trajectory.txt");
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_EQ(ta, slurp(fs::path(b.out_dir) / "trajectory.txt"));
+  EXPECT_EQ(slurp(fs::path(a.out_dir) / "map.ply"), slurp(fs::path(b.out_dir) / "map.ply"));
+}
+
+TEST(RunE2E, RunsWithoutGroundTruthAndSkipsABadFrame) {
+  const fs::path seq = work_dir() / "no_gt";
+  fs::create_directories(seq / "rgb");
+  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
+  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
+    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  std::ofstream(((seq / "rgb").string() + "/000040.png").c_str(), std::ios::trunc) << "not a png";
+  auto o = options(seq, "no_gt_run");
+  o.max_frames = 70;
+  const auto s = aie::pipeline::run(o);
+  EXPECT_FALSE(s.has_ate);
+  EXPECT_EQ(s.frames_skipped, 1);
+  EXPECT_EQ(s.frames_total, 70);
+  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
+  EXPECT_EQ(metrics.find("ate_rms"), std::string::npos);
+  EXPECT_NE(metrics.find("\"frames_skipped\":1"), std::string::npos);
+
+  o.skip_bad_frames = false;
+  o.out_dir = (work_dir() / "no_gt_strict").string();
+  try {
+    aie::pipeline::run(o);
+    FAIL() << "a corrupt frame must be fatal with skip_bad_frames = false";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("000040.png"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunE2E, ASequenceThatNeverInitialisesEndsWithAReport) {
+  const fs::path seq = work_dir() / "blank";
+  fs::create_directories(seq);
+  const cv::Mat flat(480, 640, CV_8UC3, cv::Scalar(90, 110, 40));
+  for (int i = 0; i < 12; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.png", i);
+    cv::imwrite((seq / name).string(), flat);
+  }
+  auto o = options(seq, "blank_run");
+  o.image_fps = 10;
+  o.camera = (seq / "camera.yaml").string();
+  aie::camera::save_camera_yaml(aie::camera::paper_camera(false), o.camera);
+  const auto s = aie::pipeline::run(o);
+  EXPECT_EQ(s.frames_total, 12);
+  EXPECT_EQ(s.frames_tracked, 0);
+  EXPECT_LT(s.init_time_s, 0);
+  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
+  EXPECT_NE(metrics.find("\"initialized\":false"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("\"init_failures\":{\"too_few_features\":"), std::string::npos) << metrics;
+  EXPECT_TRUE(aie::eval::read_tum((fs::path(o.out_dir) / "trajectory.txt").string()).empty());
+}
+
+TEST(RunE2E, MissingDatasetOrCameraIsAClearError) {
+  auto o = options(work_dir() / "does_not_exist", "missing");
+  try {
+    aie::pipeline::run(o);
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("does_not_exist"), std::string::npos) << e.what();
+  }
+  const fs::path seq = work_dir() / "no_camera";
+  fs::create_directories(seq);
+  cv::imwrite((seq / "0000.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(50)));
+  auto n = options(seq, "no_camera_run");
+  n.image_fps = 10;
+  try {
+    aie::pipeline::run(n);
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("no camera"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunE2E, AdaptiveMissionLabelsFramesAndEnhancesDegradedWater) {
+  aie::sim::SimulateOptions so;
+  so.out_dir = (work_dir() / "dark").string();
+  so.condition = "lowlight_B";
+  so.trajectory.frames = 30;
+  so.seed = 9;
+  aie::sim::simulate_sequence(so);
+  auto o = options(so.out_dir, "dark_default", "default");
+  const auto s = aie::pipeline::run(o);
+  EXPECT_EQ(s.frames_total, 30);
+  EXPECT_EQ(s.enhancement_failures, 0);
+  int labelled = 0;
+  for (const auto& [label, count] : s.labels) labelled += count;
+  EXPECT_EQ(labelled, 30);
+  // Most frames are recognised as dark, and dark frames get SUB-CLAHE.
+  const int dark = (s.labels.count("lowlight") ? s.labels.at("lowlight") : 0) +
+                   (s.labels.count("lowlight_turbid") ? s.labels.at("lowlight_turbid") : 0);
+  EXPECT_GE(dark, 24);
+  EXPECT_NE(slurp(fs::path(o.out_dir) / "frames.csv").find(",lowlight,clahe_sub,"), std::string::npos);
+}

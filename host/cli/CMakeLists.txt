@@ -2,7 +2,7 @@
 # which registers one subcommand. Libraries are linked when their room exists.
 file(GLOB AIE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT TARGET aie_pipeline)
-  list(FILTER AIE_CLI_SOURCES EXCLUDE REGEX "cmd_run\\.cpp$")
+  list(FILTER AIE_CLI_SOURCES EXCLUDE REGEX "cmd_(run|experiment)\\.cpp$")
 endif()
 add_executable(aie ${AIE_CLI_SOURCES})
 target_compile_definitions(aie PRIVATE AIE_VERSION="${PROJECT_VERSION}")

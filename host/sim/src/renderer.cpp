@@ -90,8 +90,14 @@ double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, i
     for (int i = 0; i < 200; ++i) {
       if (t > t_wall) { beyond_wall = true; break; }
       const double x = o.x() + t * d.x(), y = o.y() + t * d.y(), z = o.z() + t * d.z();
+      // Above every floor point within reach: descend to that bound at once.
+      const double bound_gap = z - scene_.local_height_bound(x, y);
+      if (bound_gap > 1e-3) {
+        t += std::min(bound_gap / -d.z(), max_step);
+        continue;
+      }
       const double gap = z - scene_.height(x, y);
-      if (gap < 4e-3) break;  // close enough for Newton to take over
+      if (gap < 8e-3) break;  // close enough for Newton to take over
       const double closing = -d.z() + scene_.local_slope_bound(x, y) * dxy;
       t += std::min(gap / closing, max_step);
     }
@@ -103,7 +109,11 @@ double Renderer::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, i
         if (std::abs(f) < 1e-7) break;
         const double fp = d.z() - gx * d.x() - gy * d.y();
         if (fp > -1e-12) break;
-        t -= f / fp;
+        const double step = f / fp;
+        t -= step;
+        // Quadratic convergence: after a step of 50 um the remaining error is
+        // about curvature x step^2, below a micrometre.
+        if (std::abs(step) < 5e-5) break;
       }
       if (t <= t_wall) {
         surface = kFloor;

@@ -175,6 +175,7 @@ void Scene::build_heights(std::uint64_t seed) {
   tiles_x_ = static_cast<int>(std::ceil(o.length / tile));
   tiles_y_ = static_cast<int>(std::ceil(o.width / tile));
   std::vector<float> tiles(static_cast<size_t>(tiles_x_) * tiles_y_, 0.0f);
+  std::vector<float> tile_heights(tiles.size(), 0.0f);
   max_slope_ = 0;
   for (int r = 0; r + 1 < grid_rows_; ++r)
     for (int c = 0; c + 1 < grid_cols_; ++c) {
@@ -189,23 +190,30 @@ void Scene::build_heights(std::uint64_t seed) {
       const int tx1 = std::min(static_cast<int>((c + 1) * o.height_cell * inv_tile_), tiles_x_ - 1);
       const int ty0 = std::min(static_cast<int>(r * o.height_cell * inv_tile_), tiles_y_ - 1);
       const int ty1 = std::min(static_cast<int>((r + 1) * o.height_cell * inv_tile_), tiles_y_ - 1);
+      const float cell_top = std::max(std::max(p0[0], p0[1]), std::max(p1[0], p1[1]));
       for (int ty = ty0; ty <= ty1; ++ty)
         for (int tx = tx0; tx <= tx1; ++tx) {
           float& t = tiles[static_cast<size_t>(ty) * tiles_x_ + tx];
           t = std::max(t, static_cast<float>(s));
+          float& th = tile_heights[static_cast<size_t>(ty) * tiles_x_ + tx];
+          th = std::max(th, cell_top);  // bilinear cells never exceed their corners
         }
     }
   slope_tiles_.assign(tiles.size(), 0.0f);
+  height_tiles_.assign(tiles.size(), 0.0f);
   const int dilation = 3;
   for (int ty = 0; ty < tiles_y_; ++ty)
     for (int tx = 0; tx < tiles_x_; ++tx) {
-      float m = 0;
+      float m = 0, mh = 0;
       for (int dy = -dilation; dy <= dilation; ++dy)
         for (int dx = -dilation; dx <= dilation; ++dx) {
           const int x = tx + dx, y = ty + dy;
-          if (x >= 0 && y >= 0 && x < tiles_x_ && y < tiles_y_)
+          if (x >= 0 && y >= 0 && x < tiles_x_ && y < tiles_y_) {
             m = std::max(m, tiles[static_cast<size_t>(y) * tiles_x_ + x]);
+            mh = std::max(mh, tile_heights[static_cast<size_t>(y) * tiles_x_ + x]);
+          }
         }
+      height_tiles_[static_cast<size_t>(ty) * tiles_x_ + tx] = mh + 1e-6f;
       // Outside the grid the surface is flat (clamped), so edge tiles are enough.
       slope_tiles_[static_cast<size_t>(ty) * tiles_x_ + tx] = m * 1.0001f + 1e-6f;
     }

@@ -88,6 +88,12 @@ class Scene {
     const int ty = std::min(std::max(static_cast<int>(y * inv_tile_), 0), tiles_y_ - 1);
     return slope_tiles_[static_cast<size_t>(ty) * tiles_x_ + tx];
   }
+  // Upper bound on h within max_step_reach() of (x, y).
+  double local_height_bound(double x, double y) const {
+    const int tx = std::min(std::max(static_cast<int>(x * inv_tile_), 0), tiles_x_ - 1);
+    const int ty = std::min(std::max(static_cast<int>(y * inv_tile_), 0), tiles_y_ - 1);
+    return height_tiles_[static_cast<size_t>(ty) * tiles_x_ + tx];
+  }
   double max_step_reach() const { return step_reach_; }
 
   const MipTexture& floor_texture() const { return floor_texture_; }
@@ -107,7 +113,8 @@ class Scene {
   double max_height_ = 0, max_slope_ = 0;
   double inv_tile_ = 0, step_reach_ = 0;
   int tiles_x_ = 0, tiles_y_ = 0;
-  std::vector<float> slope_tiles_;  // dilated per-tile slope bounds
+  std::vector<float> slope_tiles_;   // dilated per-tile slope bounds
+  std::vector<float> height_tiles_;  // dilated per-tile height bounds
   struct Colony { double x, y, radius, height; };
   std::vector<Colony> colonies_;
   MipTexture floor_texture_, wall_texture_;

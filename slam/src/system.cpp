@@ -18,6 +18,8 @@ Config checked(Config c) {
   if (c.init_min_features < c.init_min_matches)
     throw std::invalid_argument("slam config: init_min_features must be >= init_min_matches");
   if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
+  if (c.local_ba_window < 1) throw std::invalid_argument("slam config: local_ba_window must be >= 1");
+  if (c.local_ba_iterations < 0) throw std::invalid_argument("slam config: local_ba_iterations must be >= 0");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");

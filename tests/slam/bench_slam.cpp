@@ -98,6 +98,8 @@ int main(int argc, char** argv) {
   std::string tum, camera_file;
   bool deterministic = false, quiet = false;
   int features = 1000;
+  aie::slam::Config defaults;
+  int ba_window = defaults.local_ba_window, ba_iterations = defaults.local_ba_iterations;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -107,6 +109,8 @@ int main(int argc, char** argv) {
       "features", po::value(&features)->default_value(1000), "ORB features per frame")(
       "deterministic", po::bool_switch(&deterministic), "synchronous local mapping, fixed seed")(
       "quiet", po::bool_switch(&quiet), "no progress line")(
+      "ba-window", po::value(&ba_window)->default_value(ba_window), "local BA: covisible keyframes optimised")(
+      "ba-iterations", po::value(&ba_iterations)->default_value(ba_iterations), "local BA: iterations of the second pass")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
       "frames", po::value(&sim_frames)->default_value(600), "frames to simulate (20 fps)")(
       "condition", po::value(&condition)->default_value("normal"), "simulator water condition")(
@@ -159,6 +163,8 @@ int main(int argc, char** argv) {
     aie::slam::Config config;
     config.features = features;
     config.deterministic = deterministic;
+    config.local_ba_window = ba_window;
+    config.local_ba_iterations = ba_iterations;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;

@@ -264,7 +264,7 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
   {
     std::lock_guard<std::mutex> lock(map.mutex);
     if (kf.bad || map.keyframes().size() < 2) return;
-    ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40));
+    ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40), config_.local_ba_window);
   }
   ba.solve(5, config_.local_ba_iterations);  // without the lock: tracking goes on
   if (std::getenv("AIE_SLAM_DEBUG"))

@@ -146,7 +146,7 @@ int optimize_pose(Frame& frame) {
   return inliers;
 }
 
-void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark) {
+void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window) {
   poses_.clear();
   points_.clear();
   observations_.clear();
@@ -154,10 +154,9 @@ void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t 
   fy_ = keyframe.camera->fy;
   cx_ = keyframe.camera->cx;
   cy_ = keyframe.camera->cy;
-  constexpr int kMaxLocalKeyframes = 12;  // bounds the cost of a local BA
   std::vector<KeyFrame*> local = {&keyframe};
   keyframe.marked_for_local_ba = mark;
-  for (KeyFrame* kf : keyframe.best_covisibles(kMaxLocalKeyframes)) {
+  for (KeyFrame* kf : keyframe.best_covisibles(window)) {
     kf->marked_for_local_ba = mark;
     local.push_back(kf);
   }

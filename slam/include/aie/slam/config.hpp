@@ -31,6 +31,7 @@ struct Config {
   bool deterministic = false; // forces synchronous local mapping and a fixed seed
   uint64_t seed = 0;
   int local_ba_iterations = 5;  // second pass, after 5 robust iterations
+  int local_ba_window = 12;     // covisible keyframes optimised with the new one
 };
 
 }  // namespace aie::slam

@@ -28,7 +28,7 @@ class BundleAdjuster {
  public:
   // Local BA around `keyframe`: it and its covisible keyframes are optimised,
   // keyframes that also see the local points are fixed. Caller holds the lock.
-  void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark);
+  void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window = 12);
   // Every keyframe and point of the map; the origin keyframe is fixed.
   void collect_global(const Map& map);
   // Two passes: `first_iterations` with Huber, outliers dropped, then

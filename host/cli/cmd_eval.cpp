@@ -36,10 +36,10 @@ int run_eval(int argc, char** argv) {
       "estimate,e", po::value<std::string>(&estimate), "estimated trajectory (TUM, KITTI or EuRoC CSV)")(
       "groundtruth,g", po::value<std::string>(&groundtruth), "ground-truth trajectory")(
       "align,a", po::value<std::string>(&align)->default_value("sim3"), "sim3 | se3 | none")(
-      "max-dt", po::value<double>(&o.max_dt)->default_value(0.02), "largest timestamp difference of a pair, s")(
-      "rpe-delta", po::value<double>(&o.rpe_delta)->default_value(1.0), "RPE pair distance")(
+      "max-dt", po::value<double>(&o.max_dt)->default_value(0.02, "0.02"), "largest timestamp difference of a pair, s")(
+      "rpe-delta", po::value<double>(&o.rpe_delta)->default_value(1.0, "1"), "RPE pair distance")(
       "rpe-unit", po::value<std::string>(&rpe_unit)->default_value("frames"), "frames | m | s")(
-      "coverage-gap", po::value<double>(&o.coverage_gap)->default_value(0.0),
+      "coverage-gap", po::value<double>(&o.coverage_gap)->default_value(0.0, "0"),
       "longest gap between estimate poses still counted as covered, s (0: 5x median period)")(
       "est-format", po::value<std::string>(&est_format)->default_value("auto"), "auto | tum | kitti | euroc")(
       "gt-format", po::value<std::string>(&gt_format)->default_value("auto"), "auto | tum | kitti | euroc")(

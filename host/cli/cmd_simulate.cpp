@@ -53,16 +53,16 @@ int run_simulate(int argc, char** argv) {
       "condition,c", po::value<std::string>(&o.condition)->default_value("normal"), "condition preset or dynamic")(
       "frames,n", po::value<int>(&o.trajectory.frames)->default_value(400), "number of frames")(
       "seed,s", po::value<std::uint64_t>(&seed)->default_value(1), "random seed (scene, motion, noise)")(
-      "fps", po::value<double>(&o.trajectory.fps)->default_value(20.0), "frame rate")(
-      "speed", po::value<double>(&o.trajectory.speed)->default_value(0.2), "mean speed, m/s")(
-      "altitude", po::value<double>(&o.trajectory.altitude)->default_value(0.8),
+      "fps", po::value<double>(&o.trajectory.fps)->default_value(20.0, "20"), "frame rate")(
+      "speed", po::value<double>(&o.trajectory.speed)->default_value(0.2, "0.2"), "mean speed, m/s")(
+      "altitude", po::value<double>(&o.trajectory.altitude)->default_value(0.8, "0.8"),
       "camera height above the floor's base plane, m")(
-      "tilt", po::value<double>(&o.trajectory.tilt_deg)->default_value(30.0),
+      "tilt", po::value<double>(&o.trajectory.tilt_deg)->default_value(30.0, "30"),
       "optical axis tilt from straight down towards the heading, degrees")(
       "distortion", "render with the paper's lens distortion (written to camera.yaml)")(
       "texture", po::value<std::string>(&o.scene.texture_image), "photo draped over the floor instead of the procedural texture")(
       "depth", "also write depth/ (16-bit PNG, 0.1 mm) and depth.txt")(
-      "scale", po::value<double>(&o.scale)->default_value(1.0), "image size relative to 640x480")(
+      "scale", po::value<double>(&o.scale)->default_value(1.0, "1"), "image size relative to 640x480")(
       "png-compression", po::value<int>(&o.png_compression)->default_value(1), "PNG compression 0-9")(
       "classifier-set", po::value<int>(&classifier_set),
       "write N single frames per class into normal/ lowlight/ turbid/ lowlight_turbid/")(

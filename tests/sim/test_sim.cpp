@@ -388,3 +388,22 @@ TEST(SimClassifierSet, WritesLabelledClassFolders) {
   }
   EXPECT_LT(dark, light * 0.7);
 }
+
+TEST(SimScene, DrapesAPhotoAndNamesAMissingOne) {
+  SceneOptions o;
+  o.texture_image = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/datasets/tum_small/rgb/000000.png";
+  const Scene photo(o, 42);
+  const auto cam = aie::camera::paper_camera(false);
+  RenderOutput a, b;
+  const Eigen::Isometry3d T = loop_poses(1)[0].T_wc;
+  Renderer(photo, cam).render(T, preset("normal").to_params(), 1, a);
+  Renderer(shared_scene(), cam).render(T, preset("normal").to_params(), 1, b);
+  EXPECT_GT(cv::norm(a.image, b.image, cv::NORM_L1) / a.image.total(), 5.0);
+  o.texture_image = "/no/such/seabed.jpg";
+  try {
+    Scene missing(o, 1);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/no/such/seabed.jpg"), std::string::npos);
+  }
+}

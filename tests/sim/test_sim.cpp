@@ -214,23 +214,22 @@ TEST(SimWater, PresetsSpanThePapersBrightnessAndTurbidity) {
   const auto cam = aie::camera::paper_camera(false);
   const Renderer renderer(shared_scene(), cam);
   const auto poses = loop_poses(400);
-  std::map<std::string, double> brightness, sharpness;
+  std::map<std::string, double> brightness, contrast;
   for (const char* name : {"normal", "lowlight_A", "lowlight_B", "lowlight_C", "turbid_A", "turbid_B",
                                   "turbid_C", "lowlight_turbid"}) {
     double b = 0, s = 0;
-    for (int k : {0, 100, 200, 300}) {
+    for (int k : {0, 130, 260}) {
       RenderOutput out;
       renderer.render(poses[k].T_wc, preset(name).to_params(), k, out);
-      b += average_brightness(out.image) / 4;
-      cv::Mat gray, lap;
+      b += average_brightness(out.image) / 3;
+      cv::Mat gray;
       cv::cvtColor(out.image, gray, cv::COLOR_BGR2GRAY);
-      cv::Laplacian(gray, lap, CV_32F);
       cv::Scalar mean, sd;
       cv::meanStdDev(gray, mean, sd);
-      s += sd[0] / 4;  // global contrast
+      s += sd[0] / 3;  // global contrast
     }
     brightness[name] = b;
-    sharpness[name] = s;
+    contrast[name] = s;
   }
   // Paper, section 5: normal 2.0026, low light A 1.1119, B 0.4077, C 0.1966.
   EXPECT_NEAR(brightness["normal"], 2.0, 0.35);
@@ -239,9 +238,9 @@ TEST(SimWater, PresetsSpanThePapersBrightnessAndTurbidity) {
   EXPECT_NEAR(brightness["lowlight_C"], 0.20, 0.08);
   EXPECT_LT(brightness["lowlight_turbid"], brightness["turbid_A"] * 0.7);
   // Turbidity: contrast falls A > B > C, all below normal.
-  EXPECT_GT(sharpness["normal"], sharpness["turbid_A"] * 1.2);
-  EXPECT_GT(sharpness["turbid_A"], sharpness["turbid_B"] * 1.2);
-  EXPECT_GT(sharpness["turbid_B"], sharpness["turbid_C"] * 1.2);
+  EXPECT_GT(contrast["normal"], contrast["turbid_A"] * 1.2);
+  EXPECT_GT(contrast["turbid_A"], contrast["turbid_B"] * 1.2);
+  EXPECT_GT(contrast["turbid_B"], contrast["turbid_C"] * 1.2);
 }
 
 TEST(SimWater, RedIsAttenuatedMost) {

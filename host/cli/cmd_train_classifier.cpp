@@ -36,7 +36,7 @@ int run_train_classifier(int argc, char** argv) {
       "aie train-classifier --data DIR --out MODEL.onnx [options]\n"
       "Trains AquaVisNet (paper Table 1) on DIR/{normal,lowlight,turbid,lowlight_turbid}/\n"
       "and exports ONNX for the aquavisnet plugin. Options");
-  std::string data, out, init, report_path, curve_path;
+  std::string data, out, init, report_path, curve_path, optimizer = "sgd";
   int epochs = 10, batch = 32, threads = 2;
   double lr = 0.001, momentum = 0.9, val_fraction = 0.3;
   int64_t max_per_class = 0;
@@ -49,7 +49,8 @@ int run_train_classifier(int argc, char** argv) {
       ("init", po::value(&init), "start from this ONNX model (fine-tuning on the current site's images)")
       ("epochs", po::value(&epochs)->default_value(10), "epochs")
       ("batch", po::value(&batch)->default_value(32), "batch size")
-      ("lr", po::value(&lr)->default_value(0.001), "SGD learning rate")
+      ("optimizer", po::value(&optimizer)->default_value("sgd"), "sgd (the paper's) or adam")
+      ("lr", po::value(&lr)->default_value(0.001), "initial learning rate")
       ("momentum", po::value(&momentum)->default_value(0.9), "SGD momentum (0 = plain SGD)")
       ("val-fraction", po::value(&val_fraction)->default_value(0.3), "share of each class held out for validation")
       ("max-per-class", po::value(&max_per_class)->default_value(0), "use at most this many images per class (0 = all the balance allows)")
@@ -94,6 +95,7 @@ int run_train_classifier(int argc, char** argv) {
   o.batch_size = batch;
   o.learning_rate = lr;
   o.momentum = momentum;
+  o.optimizer = optimizer;
   o.val_fraction = val_fraction;
   o.max_per_class = max_per_class;
   o.seed = seed;

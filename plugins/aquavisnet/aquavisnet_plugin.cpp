@@ -99,7 +99,7 @@ class AquaVisNet : public aie::sdk::Classifier {
         aie::sdk::text_param("model", "", {},
                              "ONNX model; empty = the shipped model next to the plugin (models/aquavisnet.onnx); "
                              "a relative path is tried against the current directory, then <plugin dir>/models/"),
-        aie::sdk::integer_param("every_n", 1, 1, 1000,
+        aie::sdk::integer_param("every_n", 3, 1, 1000,
                                 "run the network on every Nth frame and hold the label in between", "frames"),
         aie::sdk::integer_param("window", 3, 1, 100,
                                 "temporal smoothing: average the probabilities of the last N network runs", "runs"),

@@ -8,6 +8,10 @@ aie_add_test(test_aquavisnet_plugin
   SOURCES test_aquavisnet_plugin.cpp
   LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS})
 add_dependencies(test_aquavisnet_plugin aquavisnet)
+if(TARGET aie_sim)
+  target_link_libraries(test_aquavisnet_plugin PRIVATE aie_sim)
+  target_compile_definitions(test_aquavisnet_plugin PRIVATE AQV_HAVE_SIM=1)
+endif()
 
 if(TARGET aie_aquavisnet_train)
   aie_add_test(test_aquavisnet_train
@@ -29,3 +33,9 @@ aie_add_test(test_aquavisnet_real
   LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS}
   LABELS e2e)
 add_dependencies(test_aquavisnet_real aquavisnet)
+
+aie_add_test(test_aquavisnet_cli
+  SOURCES test_aquavisnet_cli.cpp
+  LIBS aie_aquavisnet_core opencv_imgcodecs
+  LABELS e2e)
+add_dependencies(test_aquavisnet_cli aie aquavisnet)

@@ -49,7 +49,7 @@ TEST(AquaVisNetReal, DegradedRealImagesAccuracy) {
   fs::remove_all(out);
   for (const auto& l : aie::aquavisnet::labels()) fs::create_directories(out / l);
 
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0)}));
+  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   aie::aquavisnet::Confusion confusion;
   for (size_t i = 0; i < bases.size(); ++i) {
@@ -79,7 +79,7 @@ TEST(AquaVisNetReal, DegradedRealImagesAccuracy) {
 TEST(AquaVisNetReal, OceanDarkFramesAreLowLight) {
   const fs::path dir = kUnderwater / "OceanDark2" / "images";
   if (!fs::is_directory(dir)) GTEST_SKIP() << "shared data not found at " << dir << " (AIE_SHARED_DATA_DIR)";
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0)}));
+  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   int dark = 0, total = 0;
   std::array<int, 4> counts{};

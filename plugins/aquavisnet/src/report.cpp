@@ -72,7 +72,7 @@ void write_train_report_json(const TrainReport& r, const std::string& path) {
   f << "  \"init\": " << (op.init_model.empty() ? "null" : json_string(op.init_model)) << ",\n";
   f << "  \"options\": {\"epochs\": " << op.epochs << ", \"batch_size\": " << op.batch_size
     << ", \"learning_rate\": " << json_number(op.learning_rate) << ", \"momentum\": " << json_number(op.momentum)
-    << ", \"optimizer\": \"SGD\", \"loss\": \"cross_entropy\", \"val_fraction\": " << json_number(op.val_fraction)
+    << ", \"optimizer\": " << json_string(op.optimizer) << ", \"loss\": \"cross_entropy\", \"val_fraction\": " << json_number(op.val_fraction)
     << ", \"max_per_class\": " << op.max_per_class << ", \"seed\": " << op.seed << ", \"threads\": " << op.threads
     << "},\n";
   f << "  \"preprocessing\": \"resize to 128x128 with INTER_AREA, BGR->RGB, scale 1/255, NCHW\",\n";

@@ -149,6 +149,8 @@ void check_options(const TrainOptions& o) {
   if (!(o.learning_rate > 0.0 && std::isfinite(o.learning_rate))) throw std::invalid_argument("learning rate must be > 0");
   if (!(o.momentum >= 0.0 && o.momentum < 1.0)) throw std::invalid_argument("momentum must be in [0, 1)");
   if (o.threads < 1) throw std::invalid_argument("threads must be >= 1");
+  if (o.optimizer != "sgd" && o.optimizer != "adam")
+    throw std::invalid_argument("optimizer must be sgd or adam, got '" + o.optimizer + "'");
 }
 
 }  // namespace
@@ -168,8 +170,12 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
   torch::manual_seed(options.seed);
   AquaVisNet net;
   if (!options.init_model.empty()) load_weights(net, read_onnx_weights(options.init_model));
-  torch::optim::SGD opt(net->parameters(),
-                        torch::optim::SGDOptions(options.learning_rate).momentum(options.momentum));
+  std::unique_ptr<torch::optim::Optimizer> opt;
+  if (options.optimizer == "sgd")
+    opt = std::make_unique<torch::optim::SGD>(
+        net->parameters(), torch::optim::SGDOptions(options.learning_rate).momentum(options.momentum));
+  else
+    opt = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(options.learning_rate));
 
   if (!val.images.empty()) {
     const Evaluation ev0 = evaluate(net, val);
@@ -191,11 +197,11 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
     for (int64_t step = 0; step < steps; ++step) {
       const size_t b = static_cast<size_t>(step) * batch, e = std::min(order.size(), b + batch);
       auto [x, y] = make_batch(train, order, b, e);
-      opt.zero_grad();
+      opt->zero_grad();
       const torch::Tensor logits = net->forward(x);
       const torch::Tensor loss = torch::nn::functional::cross_entropy(logits, y);
       loss.backward();
-      opt.step();
+      opt->step();
       const double l = loss.item<double>();
       if (!std::isfinite(l))
         throw std::runtime_error("training diverged (loss is not finite) at epoch " + std::to_string(epoch) +

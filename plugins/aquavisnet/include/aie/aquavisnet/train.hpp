@@ -20,7 +20,8 @@ struct TrainOptions {
   int epochs = 10;
   int batch_size = 32;
   double learning_rate = 0.001;
-  double momentum = 0.9;           // 0 gives plain SGD
+  std::string optimizer = "sgd";   // "sgd" (the paper's) or "adam"
+  double momentum = 0.9;           // SGD only; 0 gives plain SGD
   double val_fraction = 0.3;       // the paper: 1712 of 5712 images
   int64_t max_per_class = 0;       // 0 = as many as the smallest class has
   uint64_t seed = 42;

@@ -30,8 +30,8 @@ struct Config {
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed
   uint64_t seed = 0;
-  int local_ba_iterations = 5;  // second pass, after 5 robust iterations
-  int local_ba_window = 12;     // covisible keyframes optimised with the new one
+  int local_ba_iterations = 10;  // second pass, after 5 robust iterations (as ORB-SLAM)
+  int local_ba_window = 20;      // covisible keyframes optimised with the new one
 };
 
 }  // namespace aie::slam

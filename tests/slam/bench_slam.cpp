@@ -216,7 +216,10 @@ int main(int argc, char** argv) {
       int matched = 0;
       const double ate = aie::slam::test::ate_rms_sim3(best, seq.truth, &matched);
       const double length = path_length(seq.truth);
-      std::printf("ate_rms_m            %.4f over %d poses (%.3f%% of %.2f m travelled)\n", ate, matched, 100.0 * ate / length, length);
+      if (matched < 3)
+        std::printf("ate_rms_m            n/a (%d tracked poses)\n", matched);
+      else
+        std::printf("ate_rms_m            %.4f over %d poses (%.3f%% of %.2f m travelled)\n", ate, matched, 100.0 * ate / length, length);
     }
   } catch (const std::exception& e) {
     std::cerr << "bench_slam: " << e.what() << "\n";

@@ -19,13 +19,13 @@ namespace {
 
 const std::string kAie = std::string(AIE_BINARY_DIR) + "/bin/aie";
 
-struct Run {
+struct CliResult {
   int code = -1;
   std::string out;
 };
 
-Run run(const std::string& args) {
-  Run r;
+CliResult run(const std::string& args) {
+  CliResult r;
   FILE* p = ::popen((kAie + " " + args + " 2>/dev/null").c_str(), "r");
   if (!p) return r;
   char buf[4096];
@@ -55,7 +55,7 @@ TEST(AquaVisNetCli, ClassifyWritesOneJsonRecordPerImageAndTheAccuracy) {
                   aie::test::degrade(aie::test::synthetic_scene(static_cast<uint64_t>(i)), l, i));
   }
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(3), (dir / "m.onnx").string());
-  const Run r = run("classify --input " + (dir / "set").string() + " --model " + (dir / "m.onnx").string() + " --json");
+  const CliResult r = run("classify --input " + (dir / "set").string() + " --model " + (dir / "m.onnx").string() + " --json");
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(count_of(r.out, "\"path\":"), 8) << r.out;
   EXPECT_EQ(count_of(r.out, "\"truth\":"), 8) << r.out;

@@ -7,4 +7,4 @@ target_link_libraries(aie_clahe_sub_algo PUBLIC opencv_core)
 set_target_properties(aie_clahe_sub_algo PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 aie_add_builtin_plugin(clahe_sub SOURCES plugin.cpp)
-target_link_libraries(clahe_sub PRIVATE aie_clahe_sub_algo)
+target_link_libraries(clahe_sub PRIVATE aie_clahe_sub_algo opencv_imgproc)

@@ -1,5 +1,6 @@
 // The clahe_sub enhancer plugin: SUB-CLAHE behind the AIE C ABI.
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "aie/sdk/opencv.hpp"
 #include "aie/sdk/plugin.hpp"
@@ -30,6 +31,10 @@ class SubClaheEnhancer : public aie::sdk::Enhancer {
         aie::sdk::flag_param("iterate", true,
                              "redistribute the clipped excess until no bin exceeds N_c (the paper's step 5); "
                              "false spreads it once, as OpenCV's CLAHE does"),
+        number_param("denoise_sigma", 0.0, 0.0, 3.0,
+                     "Gaussian smoothing of the input before equalisation (0: off); equalising a dark "
+                     "frame amplifies its sensor noise, which feature detectors then lock onto",
+                     "px"),
     };
   }
 
@@ -43,7 +48,13 @@ class SubClaheEnhancer : public aie::sdk::Enhancer {
     s.grid_cols = static_cast<int>(p.integer("grid_cols"));
     s.grid_rows = static_cast<int>(p.integer("grid_rows"));
     s.iterate = p.flag("iterate");
-    const cv::Mat src = aie::sdk::as_mat(in);
+    cv::Mat src = aie::sdk::as_mat(in);
+    const double sigma = p.number("denoise_sigma");
+    if (sigma > 0) {
+      cv::Mat smooth;
+      cv::GaussianBlur(src, smooth, cv::Size(0, 0), sigma);
+      src = smooth;
+    }
     if (src.cols / s.grid_cols < 2 || src.rows / s.grid_rows < 2)
       throw aie::sdk::ImageError("clahe_sub: image " + std::to_string(src.cols) + "x" +
                                  std::to_string(src.rows) + " is too small for a " +

@@ -38,7 +38,10 @@ aie::v1::Step lowlight_step(const StrategyConfig& c, double brightness, std::ost
   for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, beta);
   add_integer(s, "grid_cols", grid);
   add_integer(s, "grid_rows", grid);
-  why << "brightness " << brightness << " -> beta " << beta << ", grid " << grid << "x" << grid;
+  const double sigma = c.denoise_max - lit * (c.denoise_max - c.denoise_min);
+  add_number(s, "denoise_sigma", sigma);
+  why << "brightness " << brightness << " -> beta " << beta << ", grid " << grid << "x" << grid << ", denoise "
+      << sigma;
   return s;
 }
 

@@ -18,6 +18,9 @@ struct StrategyConfig {
   double brightness_dark = 0.2, brightness_bright = 1.2;
   double beta_min = 0.005, beta_max = 0.03;  // clip factor at bright .. dark
   int grid_min = 8, grid_max = 16;           // tiles per side at bright .. dark
+  // Pre-smoothing (px) before equalisation at bright .. dark: equalising a
+  // dark frame amplifies sensor noise, and features then lock onto noise.
+  double denoise_min = 0.8, denoise_max = 2.0;
   // UISM (FUnIE convention) between which the DCP-UTI parameters are interpolated.
   double uism_turbid = 1.5, uism_clear = 5.5;
   double omega_min = 0.80, omega_max = 0.95;      // haze removed at clear .. turbid

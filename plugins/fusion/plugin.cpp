@@ -19,6 +19,8 @@ class FusionPlugin : public aie::sdk::Fusion {
         number_param("beta_max", d.beta_max, 0.0, 1.0, "SUB-CLAHE clip factor for the darkest frames"),
         aie::sdk::integer_param("grid_min", d.grid_min, 8, 16, "SUB-CLAHE tiles per side for the brightest low-light frames"),
         aie::sdk::integer_param("grid_max", d.grid_max, 8, 16, "SUB-CLAHE tiles per side for the darkest frames"),
+        number_param("denoise_min", d.denoise_min, 0.0, 3.0, "SUB-CLAHE pre-smoothing (px) for the brightest low-light frames"),
+        number_param("denoise_max", d.denoise_max, 0.0, 3.0, "SUB-CLAHE pre-smoothing (px) for the darkest frames"),
         number_param("uism_turbid", d.uism_turbid, 0.0, 20.0, "UISM at or under which de-turbidity is strongest"),
         number_param("uism_clear", d.uism_clear, 0.0, 20.0, "UISM at or over which de-turbidity is mildest"),
         number_param("omega_min", d.omega_min, 0.5, 1.0, "DCP-UTI omega for the clearest turbid frames"),
@@ -39,6 +41,8 @@ class FusionPlugin : public aie::sdk::Fusion {
     cfg_.beta_max = p.number("beta_max");
     cfg_.grid_min = static_cast<int>(p.integer("grid_min"));
     cfg_.grid_max = static_cast<int>(p.integer("grid_max"));
+    cfg_.denoise_min = p.number("denoise_min");
+    cfg_.denoise_max = p.number("denoise_max");
     cfg_.uism_turbid = p.number("uism_turbid");
     cfg_.uism_clear = p.number("uism_clear");
     cfg_.omega_min = p.number("omega_min");

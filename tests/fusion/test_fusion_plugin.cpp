@@ -64,6 +64,8 @@ TEST(FusionPlugin, DarkerFramesGetStrongerSubClahe) {
     last_grid = grid;
   }
   EXPECT_EQ(last_grid, 16);  // darkest: the finest grid
+  EXPECT_DOUBLE_EQ(param(f.plan(frame("lowlight", 0.05, 5.0)).stages(0).step(), "denoise_sigma"), 2.0);
+  EXPECT_LT(param(f.plan(frame("lowlight", 1.5, 5.0)).stages(0).step(), "denoise_sigma"), 1.0);
   EXPECT_DOUBLE_EQ(last_beta, 0.03);
   auto bright = f.plan(frame("lowlight", 1.5, 5.0));
   EXPECT_EQ(param(bright.stages(0).step(), "grid_rows"), 8);

@@ -88,6 +88,12 @@ TEST(PluginLibrary, RefusesALibraryWithoutTheEntrySymbol) {
   EXPECT_NE(msg.find("no 'aie_plugin_entry' symbol"), std::string::npos) << msg;
 }
 
+TEST(PluginLibrary, RefusesAnUnresolvedSymbolAtLoadWithTheLoadersMessage) {
+  const std::string msg = load_error(fixture("broken/unresolved.so"));
+  EXPECT_NE(msg.find("unresolved.so: cannot load shared library"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("undefined symbol: aie_missing_function"), std::string::npos) << msg;
+}
+
 TEST(PluginLibrary, RefusesAPlainSharedLibrary) {
   // Our own Protobuf contracts library: a real .so, but no plugin.
   const std::string path = std::string(AIE_BINARY_DIR) + "/lib/libaie_proto.so";
@@ -204,9 +210,10 @@ TEST(PluginRegistry, DiscoversDirectoriesAndListsRejections) {
   EXPECT_TRUE(reg.contains("test_invert"));
   EXPECT_TRUE(reg.contains("test_classifier"));
   EXPECT_TRUE(reg.contains("test_fusion"));
-  ASSERT_EQ(reg.rejections().size(), 2u);
+  ASSERT_EQ(reg.rejections().size(), 3u);
   EXPECT_NE(reg.rejections()[0].path.find("no_entry.so"), std::string::npos);
-  EXPECT_NE(reg.rejections()[1].reason.find("ABI version 99"), std::string::npos);
+  EXPECT_NE(reg.rejections()[1].reason.find("undefined symbol"), std::string::npos);
+  EXPECT_NE(reg.rejections()[2].reason.find("ABI version 99"), std::string::npos);
 }
 
 TEST(PluginRegistry, UnknownPluginListsThoseAvailable) {

@@ -1,5 +1,7 @@
 #include "aie/host/plugin_library.hpp"
 
+#include <dlfcn.h>
+
 #include <fstream>
 
 #include <boost/dll/shared_library_load_mode.hpp>
@@ -48,7 +50,17 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::string& path
   lib->path_ = path;
   // rtld_now: an unresolved symbol fails here, not at the first frame.
   lib->library_.load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local, ec);
-  if (ec) throw PluginError(path + ": cannot load shared library: " + ec.message());
+  if (ec) {
+    // Boost reports errno ("Bad file descriptor"); the dynamic loader's own
+    // message (an undefined symbol, a missing dependency) is what helps.
+    std::string why = ec.message();
+    if (void* h = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL)) {
+      ::dlclose(h);
+    } else if (const char* e = ::dlerror()) {
+      why = e;
+    }
+    throw PluginError(path + ": cannot load shared library: " + why);
+  }
   if (!lib->library_.has(AIE_PLUGIN_ENTRY_SYMBOL))
     throw PluginError(path + ": not an AIE plugin: no '" AIE_PLUGIN_ENTRY_SYMBOL "' symbol");
 

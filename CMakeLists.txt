@@ -15,8 +15,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 include(GNUInstallDirs)
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # Paths relative to the source tree, so a fresh clone elsewhere (CI) hits
+  # the cache that an earlier build filled.
+  set(AIE_CCACHE ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${AIE_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${AIE_CCACHE})
 endif()
 
 set(AIE_SANITIZE "" CACHE STRING "Build with a sanitizer: address, thread or empty")

@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <iostream>
 
@@ -80,36 +82,6 @@ std::string params_json(const aie::v1::ParamSet& params) {
     }
   }
   return o.str();
-}
-
-}  // namespace aie::cli
-
-#include <unistd.h>
-
-#include <algorithm>
-#include <boost/filesystem.hpp>
-
-namespace aie::cli {
-
-std::vector<std::string> list_image_files(const std::string& path, bool recursive) {
-  namespace fs = boost::filesystem;
-  boost::system::error_code ec;
-  if (!fs::exists(path, ec)) throw std::runtime_error(path + ": no such file or directory");
-  if (!fs::is_directory(path, ec)) return {path};
-  static const std::vector<std::string> exts = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"};
-  std::vector<std::string> out;
-  auto consider = [&](const fs::path& p) {
-    std::string ext = p.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-    if (fs::is_regular_file(p, ec) && std::find(exts.begin(), exts.end(), ext) != exts.end()) out.push_back(p.string());
-  };
-  if (recursive) {
-    for (fs::recursive_directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) consider(it->path());
-  } else {
-    for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) consider(it->path());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
 }
 
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }

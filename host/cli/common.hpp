@@ -6,6 +6,7 @@
 
 #include <boost/program_options.hpp>
 
+#include "aie/dataset/sequence.hpp"
 #include "aie/host/mission.hpp"
 #include "aie/host/plugin_registry.hpp"
 
@@ -36,9 +37,8 @@ std::string params_json(const aie::v1::ParamSet& params);
 
 namespace aie::cli {
 
-// A file, or every image file (png, jpg, jpeg, bmp, tif, tiff) of a directory,
-// sorted by name. Throws std::runtime_error naming the path when it does not exist.
-std::vector<std::string> list_image_files(const std::string& path, bool recursive = false);
+// Image files of a folder (or a file itself), as the dataset readers see them.
+using aie::dataset::list_image_files;
 
 // True when stderr is a terminal (progress lines go there, unless --quiet).
 bool stderr_is_terminal();

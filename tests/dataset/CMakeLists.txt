@@ -1,1 +1,1 @@
-aie_add_test(test_dataset SOURCES test_dataset.cpp LIBS aie_dataset ${OpenCV_LIBS})
+aie_add_test(test_dataset SOURCES test_dataset.cpp LIBS aie_dataset Boost::filesystem ${OpenCV_LIBS})

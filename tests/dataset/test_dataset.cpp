@@ -1,6 +1,8 @@
 #include "aie/dataset/sequence.hpp"
 
 #include <gtest/gtest.h>
+#include <boost/filesystem.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -151,4 +153,28 @@ TEST(Dataset, ReadsAVideoFile) {
   std::remove(path.c_str());
   const std::string bad = kData + "tum_small/rgb.txt";
   EXPECT_NE(open_error(bad).find("cannot be opened as a video"), std::string::npos) << open_error(bad);
+}
+
+TEST(Dataset, ListsImageFilesSortedAndOptionallyRecursively) {
+  namespace bfs = boost::filesystem;
+  const bfs::path dir = bfs::temp_directory_path() / bfs::unique_path("aie-list-%%%%-%%%%");
+  bfs::create_directories(dir / "sub");
+  const cv::Mat img(4, 4, CV_8UC3, cv::Scalar::all(7));
+  for (const char* f : {"b.png", "a.JPG", "sub/c.png"}) cv::imwrite((dir / f).string(), img);
+  std::FILE* txt = std::fopen((dir / "notes.txt").string().c_str(), "w");
+  std::fputs("not an image\n", txt);
+  std::fclose(txt);
+  const auto flat = list_image_files(dir.string());
+  ASSERT_EQ(flat.size(), 2u);
+  EXPECT_EQ(bfs::path(flat[0]).filename().string(), "a.JPG");
+  EXPECT_EQ(bfs::path(flat[1]).filename().string(), "b.png");
+  EXPECT_EQ(list_image_files(dir.string(), true).size(), 3u);
+  EXPECT_EQ(list_image_files((dir / "b.png").string()), std::vector<std::string>{(dir / "b.png").string()});
+  try {
+    list_image_files((dir / "missing").string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing: no such file or directory"), std::string::npos) << e.what();
+  }
+  bfs::remove_all(dir);
 }

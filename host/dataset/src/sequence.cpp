@@ -202,10 +202,7 @@ std::unique_ptr<SequenceReader> open_euroc(const fs::path& root, const OpenOptio
 }
 
 std::unique_ptr<SequenceReader> open_image_folder(const fs::path& dir, const OpenOptions& o) {
-  std::vector<std::string> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (fs::is_regular_file(e.path()) && is_image_file(e.path())) files.push_back(e.path().string());
-  std::sort(files.begin(), files.end());
+  const std::vector<std::string> files = list_image_files(dir.string());
   if (files.empty()) fail(dir.string(), "contains no images (png, jpg, bmp, tif, ppm, pgm)");
   auto cam = find_camera(dir, o);
   const double fps = o.fps > 0 ? o.fps : (cam ? cam->fps : 0.0);
@@ -282,6 +279,23 @@ std::unique_ptr<SequenceReader> open_sequence(const std::string& path, const Ope
     case Format::automatic: break;
   }
   fail(path, "unknown format");
+}
+
+std::vector<std::string> list_image_files(const std::string& path, bool recursive) {
+  boost::system::error_code ec;
+  if (!fs::exists(path, ec)) fail(path, "no such file or directory");
+  if (!fs::is_directory(path, ec)) return {path};
+  std::vector<std::string> files;
+  auto consider = [&](const fs::directory_entry& e) {
+    if (fs::is_regular_file(e.path(), ec) && is_image_file(e.path())) files.push_back(e.path().string());
+  };
+  if (recursive) {
+    for (const auto& e : fs::recursive_directory_iterator(path)) consider(e);
+  } else {
+    for (const auto& e : fs::directory_iterator(path)) consider(e);
+  }
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 }  // namespace aie::dataset

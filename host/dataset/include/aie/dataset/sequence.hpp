@@ -87,4 +87,9 @@ class SequenceReader {
 // Throws std::runtime_error naming the path (and line) for anything unusable.
 std::unique_ptr<SequenceReader> open_sequence(const std::string& path, const OpenOptions& options = {});
 
+// The image files (png, jpg, jpeg, bmp, tif, tiff, ppm, pgm; any case) of a
+// folder, sorted by path, descending into subfolders when `recursive`; a file
+// is returned as itself. Throws std::runtime_error naming a missing path.
+std::vector<std::string> list_image_files(const std::string& path, bool recursive = false);
+
 }  // namespace aie::dataset

@@ -59,8 +59,10 @@ enable_testing()
 
 add_subdirectory(plugin-api)
 add_subdirectory(slam)
-add_subdirectory(host)
+# Plugins before host/: the host's optional parts (the classifier trainer in
+# `aie`) are linked when host/cli sees their targets.
 add_subdirectory(plugins)
+add_subdirectory(host)
 add_subdirectory(tests)
 
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/aie/config)

@@ -48,13 +48,7 @@ if(Torch_FOUND)
   # libtorch is confined to src/train.cpp: it compiles slowly.
   add_library(aie_aquavisnet_train STATIC src/train.cpp)
   target_link_libraries(aie_aquavisnet_train PUBLIC aie_aquavisnet_core PRIVATE ${TORCH_LIBRARIES})
-  message(STATUS "aquavisnet: libtorch found, building aie_aquavisnet_train")
-  # host/ is configured before plugins/, so host/cli's own check for this
-  # target cannot see it yet: link it into `aie` from here.
-  if(TARGET aie)
-    target_link_libraries(aie PRIVATE aie_aquavisnet_train)
-    target_compile_definitions(aie PRIVATE AIE_HAVE_TRAINING=1)
-  endif()
+  message(STATUS "aquavisnet: libtorch found, building aie_aquavisnet_train (host/cli links it into aie)")
 else()
   message(STATUS "aquavisnet: libtorch not found, `aie train-classifier` will be unavailable")
 endif()

@@ -139,6 +139,24 @@ TEST(RunE2E, RunsWithoutGroundTruthAndSkipsABadFrame) {
   }
 }
 
+TEST(RunE2E, ABrokenGroundTruthCostsTheAteNotTheOutputs) {
+  const fs::path seq = work_dir() / "bad_gt";
+  fs::create_directories(seq / "rgb");
+  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
+  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
+    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  std::ofstream((seq / "groundtruth.txt").string()) << "0.0 1 2 3 0 0 0 1\n0.05 1 2 three 0 0 0 1\n";
+  auto o = options(seq, "bad_gt_run");
+  o.max_frames = 30;
+  const auto s = aie::pipeline::run(o);
+  EXPECT_FALSE(s.has_ate);
+  EXPECT_TRUE(fs::exists(fs::path(o.out_dir) / "trajectory.txt"));
+  EXPECT_TRUE(fs::exists(fs::path(o.out_dir) / "map.ply"));
+  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
+  EXPECT_NE(metrics.find("\"ate_error\":"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("groundtruth.txt:2"), std::string::npos) << metrics;
+}
+
 TEST(RunE2E, ASequenceThatNeverInitialisesEndsWithAReport) {
   const fs::path seq = work_dir() / "blank";
   fs::create_directories(seq);

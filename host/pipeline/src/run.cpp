@@ -235,11 +235,13 @@ RunSummary run(const RunOptions& o) {
   m.add("labels", labels);
 
   if (!seq->groundtruth_path().empty()) {
-    const auto gt = seq->groundtruth();
-    sum.distance_travelled_m = path_length(gt);
-    m.add("distance_travelled_m", sum.distance_travelled_m);
-    const auto est = to_trajectory(traj, main_map);
+    // A broken ground-truth file must not cost the run its outputs: the
+    // trajectory and map are written; the metrics say why there is no ATE.
     try {
+      const auto gt = seq->groundtruth();
+      sum.distance_travelled_m = path_length(gt);
+      m.add("distance_travelled_m", sum.distance_travelled_m);
+      const auto est = to_trajectory(traj, main_map);
       aie::eval::EvalOptions eo;
       eo.align = aie::eval::Alignment::sim3;
       sum.ate = aie::eval::evaluate(est, gt, eo);
@@ -254,6 +256,7 @@ RunSummary run(const RunOptions& o) {
           .add("ate_coverage", sum.ate.coverage)
           .add("ate_map", static_cast<long long>(main_map));
     } catch (const std::exception& e) {
+      std::cerr << "aie run: no ATE: " << e.what() << '\n';
       m.raw("ate_rms", "null").add("ate_error", e.what());
     }
   }

@@ -39,6 +39,24 @@ AxisWeights axis_weights(int size, int tiles, int tile_size) {
   return a;
 }
 
+// out[i] = top[i] * (1 - w) + bottom[i] * w with w = w_bottom / kWeightOne,
+// rounded to 1/256 of a grey level (255 * 256 fits 16 bits), exactly
+// floor((top * (kWeightOne - w_bottom) + bottom * w_bottom + 4) / 8).
+// Written in 16-bit lanes so that the compiler vectorises it on any target:
+// with w_bottom = 8 w_hi + w_lo, the sum is top * 256 + d * w_hi + (d * w_lo + 4) / 8
+// for d = bottom - top; the partial sums wrap modulo 2^16 but the total fits.
+void blend_rows(const uint8_t* top, const uint8_t* bottom, int w_bottom, uint16_t* out, size_t n) {
+  static_assert(kWeightBits == 11, "the split below assumes 11-bit weights");
+  const uint16_t w_hi = static_cast<uint16_t>(w_bottom >> 3);
+  const int16_t w_lo = static_cast<int16_t>(w_bottom & 7);
+  for (size_t i = 0; i < n; ++i) {
+    const int16_t d = static_cast<int16_t>(bottom[i] - top[i]);
+    const int16_t fine = static_cast<int16_t>(static_cast<int16_t>(d * w_lo + 4) >> 3);
+    out[i] = static_cast<uint16_t>(static_cast<uint16_t>(top[i] << 8) + static_cast<uint16_t>(d) * w_hi +
+                                   static_cast<uint16_t>(fine));
+  }
+}
+
 void check_input(const cv::Mat& src, int expected_type, int grid_cols, int grid_rows,
                  const char* fn) {
   if (src.empty()) throw std::invalid_argument(std::string(fn) + ": image is empty");
@@ -82,15 +100,26 @@ void clahe_interleaved(const cv::Mat& src, cv::Mat& dst, const double* beta, int
   // luts[((ty * grid_cols + tx) * CN + c) * 256 + v]
   std::vector<uint8_t> luts(static_cast<size_t>(grid_rows) * grid_cols * CN * kGrayLevels);
   int64_t clipped[CN] = {};
+  // Two histogram sets for even and odd columns: neighbouring pixels often
+  // share a value, and alternating sets keeps increments of one bin apart.
+  int hist2[2][CN][kGrayLevels];
   int hist[CN][kGrayLevels];
   for (int ty = 0; ty < grid_rows; ++ty) {
     for (int tx = 0; tx < grid_cols; ++tx) {
-      std::fill(&hist[0][0], &hist[0][0] + CN * kGrayLevels, 0);
+      std::fill(&hist2[0][0][0], &hist2[0][0][0] + 2 * CN * kGrayLevels, 0);
       for (int y = ty * tile_h; y < (ty + 1) * tile_h; ++y) {
         const uint8_t* p = padded.ptr<uint8_t>(y) + static_cast<size_t>(tx) * tile_w * CN;
-        for (int x = 0; x < tile_w; ++x, p += CN)
-          for (int c = 0; c < CN; ++c) ++hist[c][p[c]];
+        int x = 0;
+        for (; x + 1 < tile_w; x += 2, p += 2 * CN)
+          for (int c = 0; c < CN; ++c) {
+            ++hist2[0][c][p[c]];
+            ++hist2[1][c][p[CN + c]];
+          }
+        if (x < tile_w)
+          for (int c = 0; c < CN; ++c) ++hist2[0][c][p[c]];
       }
+      for (int c = 0; c < CN; ++c)
+        for (int v = 0; v < kGrayLevels; ++v) hist[c][v] = hist2[0][c][v] + hist2[1][c][v];
       for (int c = 0; c < CN; ++c) {
         clipped[c] += iterate ? clip_and_redistribute(hist[c], area, beta[c])
                               : clip_and_redistribute_once(hist[c], area, beta[c]);
@@ -107,11 +136,14 @@ void clahe_interleaved(const cv::Mat& src, cv::Mat& dst, const double* beta, int
     for (int c = 0; c < CN; ++c)
       clipped_fraction[c] = static_cast<double>(clipped[c]) / (static_cast<double>(area) * grid_cols * grid_rows);
 
-  // Step (7): bilinear interpolation between the four neighbouring tile mappings.
-  const AxisWeights wx = axis_weights(width, grid_cols, tile_w), wy = axis_weights(height, grid_rows, tile_h);
-  // Columns in runs that share the same pair of neighbouring tiles, so the
-  // four table pointers are fixed inside a run.
-  struct Run {
+  // Step (7): bilinear interpolation between the four neighbouring tile
+  // mappings, done in two passes. Per row, the top and bottom tile rows'
+  // mappings are blended once into a 16-bit row mapping (vectorised, over
+  // grid_cols * CN * 256 entries); per pixel, only the left and right
+  // row mappings are read and blended. Half the table reads of the direct form.
+  const AxisWeights wx = axis_weights(width, grid_cols, tile_w);
+  const AxisWeights wy = axis_weights(height, grid_rows, tile_h);
+  struct Run {  // columns that share the same pair of neighbouring tiles
     int begin, end, off_left, off_right;
   };
   std::vector<Run> runs;
@@ -123,26 +155,24 @@ void clahe_interleaved(const cv::Mat& src, cv::Mat& dst, const double* beta, int
   }
   dst.create(src.size(), src.type());
   const size_t lut_row = static_cast<size_t>(grid_cols) * CN * kGrayLevels;
+  std::vector<uint16_t> row_lut(lut_row);
   const int* const weight_right = wx.weight.data();
   for (int y = 0; y < height; ++y) {
     const uint8_t* top = &luts[wy.first[y] * lut_row];
     const uint8_t* bottom = &luts[wy.second[y] * lut_row];
-    const uint32_t w_bottom = static_cast<uint32_t>(wy.weight[y]), w_top = kWeightOne - w_bottom;
+    blend_rows(top, bottom, wy.weight[y], row_lut.data(), lut_row);
+    const uint16_t* rl = row_lut.data();
     const uint8_t* s = src.ptr<uint8_t>(y);
     uint8_t* d = dst.ptr<uint8_t>(y);
     for (const Run& run : runs) {
-      const uint8_t* tl = top + run.off_left;
-      const uint8_t* tr = top + run.off_right;
-      const uint8_t* bl = bottom + run.off_left;
-      const uint8_t* br = bottom + run.off_right;
+      const uint16_t* left = rl + run.off_left;
+      const uint16_t* right = rl + run.off_right;
       for (int x = run.begin; x < run.end; ++x) {
         const uint32_t w_right = static_cast<uint32_t>(weight_right[x]), w_left = kWeightOne - w_right;
         for (int c = 0; c < CN; ++c) {
           const int v = s[x * CN + c] + c * kGrayLevels;
-          const uint32_t upper = tl[v] * w_left + tr[v] * w_right;
-          const uint32_t lower = bl[v] * w_left + br[v] * w_right;
           d[x * CN + c] = static_cast<uint8_t>(
-              (upper * w_top + lower * w_bottom + (1u << (2 * kWeightBits - 1))) >> (2 * kWeightBits));
+              (left[v] * w_left + right[v] * w_right + (1u << (kWeightBits + 7))) >> (kWeightBits + 8));
         }
       }
     }

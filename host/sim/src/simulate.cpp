@@ -181,6 +181,8 @@ void simulate_sequence(const SimulateOptions& o, const Progress& progress) {
        << "  \"depth\": " << (o.write_depth ? "true" : "false") << "\n}\n";
 }
 
+constexpr double kDarkTurbidMin = 0.4;
+
 void simulate_classifier_set(const SimulateOptions& o, int per_class, const Progress& progress) {
   if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder given");
   if (per_class < 1) throw std::invalid_argument("simulate: --classifier-set needs N >= 1");
@@ -213,8 +215,11 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     const bool dark = cls == ConditionClass::lowlight || cls == ConditionClass::lowlight_turbid;
     const bool turbid = cls == ConditionClass::turbid || cls == ConditionClass::lowlight_turbid;
     // Strengths kept clear of the label thresholds so every label is unambiguous.
+    // In the dark the veil is only the lamp's own backscatter, so a weak
+    // turbidity that is plain in daylight (0.27) hides in the scene and pose
+    // variation of a dark frame: dark turbid frames start at 0.4.
     cond.darkness = dark ? rng.uniform(0.38, 0.92) : rng.uniform(0.0, 0.12);
-    cond.turbidity = turbid ? rng.uniform(0.27, 0.9) : rng.uniform(0.0, 0.08);
+    cond.turbidity = turbid ? rng.uniform(dark ? kDarkTurbidMin : 0.27, 0.9) : rng.uniform(0.0, 0.08);
     cond.greenness = rng.uniform(0.0, 1.0);
     if (cond.label() != cls) throw std::logic_error("classifier set: strength ranges disagree with labels");
     const SceneOptions& pool = o.scene;
@@ -240,7 +245,8 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
   meta << "  \"classifier_set\": {\"per_class\": " << per_class << ", \"images_per_scene\": " << images_per_scene
        << ", \"classes\": [\"normal\", \"lowlight\", \"turbid\", \"lowlight_turbid\"],"
        << " \"darkness_ranges\": {\"dark\": [0.38, 0.92], \"light\": [0.0, 0.12]},"
-       << " \"turbidity_ranges\": {\"turbid\": [0.27, 0.9], \"clear\": [0.0, 0.08]}},\n"
+       << " \"turbidity_ranges\": {\"turbid\": [0.27, 0.9], \"turbid_when_dark\": [" << kDarkTurbidMin
+       << ", 0.9], \"clear\": [0.0, 0.08]}},\n"
        << "  \"label_thresholds\": {\"darkness\": " << kLowlightThreshold << ", \"turbidity\": "
        << kTurbidThreshold << "}\n}\n";
 }

@@ -36,7 +36,9 @@ int run_train_classifier(int argc, char** argv) {
       "aie train-classifier --data DIR --out MODEL.onnx [options]\n"
       "Trains AquaVisNet (paper Table 1) on DIR/{normal,lowlight,turbid,lowlight_turbid}/\n"
       "and exports ONNX for the aquavisnet plugin. Options");
-  std::string data, out, init, report_path, curve_path, optimizer = "sgd";
+  std::string data, out, init, report_path, curve_path, optimizer = "sgd", lr_schedule = "constant";
+  double lr_min_fraction = 0.01;
+  bool augment = false;
   int epochs = 10, batch = 32, threads = 2;
   double lr = 0.001, momentum = 0.9, val_fraction = 0.3;
   int64_t max_per_class = 0;
@@ -52,6 +54,11 @@ int run_train_classifier(int argc, char** argv) {
       ("optimizer", po::value(&optimizer)->default_value("sgd"), "sgd (the paper's) or adam")
       ("lr", po::value(&lr)->default_value(0.001), "initial learning rate")
       ("momentum", po::value(&momentum)->default_value(0.9), "SGD momentum (0 = plain SGD)")
+      ("lr-schedule", po::value(&lr_schedule)->default_value("constant"),
+       "constant (the paper's) or cosine (per batch, from --lr down to --lr-min-fraction x --lr)")
+      ("lr-min-fraction", po::value(&lr_min_fraction)->default_value(0.01), "cosine schedule's final share of --lr")
+      ("augment", po::bool_switch(&augment),
+       "augment training images: horizontal flip, brightness x0.9-1.1, channel gain x0.95-1.05")
       ("val-fraction", po::value(&val_fraction)->default_value(0.3), "share of each class held out for validation")
       ("max-per-class", po::value(&max_per_class)->default_value(0), "use at most this many images per class (0 = all the balance allows)")
       ("seed", po::value(&seed)->default_value(42), "seed for the split, the shuffling and the initial weights")
@@ -100,6 +107,9 @@ int run_train_classifier(int argc, char** argv) {
   o.max_per_class = max_per_class;
   o.seed = seed;
   o.threads = threads;
+  o.lr_schedule = lr_schedule;
+  o.lr_min_fraction = lr_min_fraction;
+  o.augment = augment;
   const bool tty = isatty(STDERR_FILENO) != 0;
   auto on_step = [&](const aie::aquavisnet::TrainProgress& p) {
     if (quiet) return;
@@ -121,7 +131,8 @@ int run_train_classifier(int argc, char** argv) {
     if (tty) std::cerr << "\n";
     std::cout << "epoch " << e.epoch << ": train loss " << std::fixed << std::setprecision(4) << e.train_loss
               << " acc " << e.train_accuracy << " | val loss " << e.val_loss << " acc " << e.val_accuracy
-              << " | " << std::setprecision(1) << e.images_per_second << " img/s, " << e.seconds << " s\n"
+              << " | lr " << std::setprecision(6) << e.learning_rate << " | " << std::setprecision(1)
+              << e.images_per_second << " img/s, " << e.seconds << " s\n"
               << std::flush;
   };
   if (!quiet) std::cerr << "loading images from " << data << " ...\n";

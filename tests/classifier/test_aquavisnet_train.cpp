@@ -76,7 +76,45 @@ TEST(AquaVisNetTraining, OneEpochLowersTheLossAndExportsWhatThePluginRuns) {
   EXPECT_NEAR(r2.initial_val_loss, r.epochs[0].val_loss, 1e-4);
   EXPECT_EQ(read_onnx_weights(ft.out_model).fc1_w.dims, (std::vector<int64_t>{64, kFlattenSize}));
 
+  // Augmentation and the cosine schedule: seeded (the same run twice gives
+  // the same weights), and they change what is learnt; the schedule ends at
+  // lr_min_fraction x lr.
+  TrainOptions aug = ft;
+  aug.augment = true;
+  aug.lr_schedule = "cosine";
+  aug.out_model = (data / "aug1.onnx").string();
+  const TrainReport r3 = train_classifier(aug);
+  EXPECT_NEAR(r3.epochs[0].learning_rate, aug.lr_min_fraction * aug.learning_rate, 1e-12);
+  EXPECT_DOUBLE_EQ(r2.epochs[0].learning_rate, ft.learning_rate);
+  aug.out_model = (data / "aug2.onnx").string();
+  train_classifier(aug);
+  const Weights a1 = read_onnx_weights((data / "aug1.onnx").string());
+  EXPECT_EQ(a1.fc2_w.values, read_onnx_weights((data / "aug2.onnx").string()).fc2_w.values);
+  aug.lr_schedule = "constant";
+  aug.out_model = (data / "aug3.onnx").string();
+  train_classifier(aug);
+  const Weights a3 = read_onnx_weights(aug.out_model);
+  EXPECT_NE(a1.fc2_w.values, a3.fc2_w.values);
+  EXPECT_NE(read_onnx_weights(ft.out_model).fc2_w.values, a3.fc2_w.values);
+
   fs::remove_all(data);
+}
+
+TEST(AquaVisNetTraining, CosineScheduleFallsFromTheLearningRateToItsFloor) {
+  TrainOptions o;
+  o.learning_rate = 0.002;
+  EXPECT_DOUBLE_EQ(scheduled_lr(o, 0, 100), 0.002);
+  EXPECT_DOUBLE_EQ(scheduled_lr(o, 99, 100), 0.002);
+  o.lr_schedule = "cosine";
+  o.lr_min_fraction = 0.1;
+  EXPECT_NEAR(scheduled_lr(o, 0, 101), 0.002, 1e-15);
+  EXPECT_NEAR(scheduled_lr(o, 50, 101), 0.5 * (0.002 + 0.0002), 1e-15);
+  EXPECT_NEAR(scheduled_lr(o, 100, 101), 0.0002, 1e-15);
+  double prev = 1;
+  for (int s = 0; s < 101; ++s) {
+    EXPECT_LT(scheduled_lr(o, s, 101), prev + 1e-18);
+    prev = scheduled_lr(o, s, 101);
+  }
 }
 
 TEST(AquaVisNetTraining, BadInputsAreRefusedClearly) {
@@ -90,5 +128,9 @@ TEST(AquaVisNetTraining, BadInputsAreRefusedClearly) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/folder"), std::string::npos) << e.what();
   }
   o.epochs = 0;
+  EXPECT_THROW(train_classifier(o), std::invalid_argument);
+  o.epochs = 1;
+  o.data_dir = "/tmp";
+  o.lr_schedule = "step";
   EXPECT_THROW(train_classifier(o), std::invalid_argument);
 }

@@ -74,7 +74,8 @@ void write_train_report_json(const TrainReport& r, const std::string& path) {
     << ", \"learning_rate\": " << json_number(op.learning_rate) << ", \"momentum\": " << json_number(op.momentum)
     << ", \"optimizer\": " << json_string(op.optimizer) << ", \"loss\": \"cross_entropy\", \"val_fraction\": " << json_number(op.val_fraction)
     << ", \"max_per_class\": " << op.max_per_class << ", \"seed\": " << op.seed << ", \"threads\": " << op.threads
-    << "},\n";
+    << ", \"lr_schedule\": " << json_string(op.lr_schedule) << ", \"lr_min_fraction\": " << json_number(op.lr_min_fraction)
+    << ", \"augment\": " << (op.augment ? "true" : "false") << "},\n";
   f << "  \"preprocessing\": \"resize to 128x128 with INTER_AREA, BGR->RGB, scale 1/255, NCHW\",\n";
   f << "  \"split\": {\"train_images\": " << r.split.train.size() << ", \"val_images\": " << r.split.val.size()
     << ", \"per_class_train\": " << r.split.per_class_train << ", \"per_class_val\": " << r.split.per_class_val
@@ -90,7 +91,8 @@ void write_train_report_json(const TrainReport& r, const std::string& path) {
     f << "    {\"epoch\": " << e.epoch << ", \"train_loss\": " << json_number(e.train_loss)
       << ", \"train_accuracy\": " << json_number(e.train_accuracy) << ", \"val_loss\": " << json_number(e.val_loss)
       << ", \"val_accuracy\": " << json_number(e.val_accuracy) << ", \"seconds\": " << json_number(e.seconds)
-      << ", \"images_per_second\": " << json_number(e.images_per_second) << '}'
+      << ", \"images_per_second\": " << json_number(e.images_per_second)
+      << ", \"learning_rate\": " << json_number(e.learning_rate) << '}'
       << (i + 1 < r.epochs.size() ? "," : "") << '\n';
   }
   f << "  ],\n";

@@ -90,16 +90,35 @@ Loaded load_images(const std::vector<LabelledImage>& list) {
 }
 
 // Steps 2-4 of the preprocessing for a batch, into an NCHW float tensor.
+// With `augment` (training batches only), each image is flipped left-right
+// with p = 0.5 and its [0, 1] values scaled by a brightness gain in
+// [0.9, 1.1] times a per-channel gain in [0.95, 1.05], clamped to [0, 1].
 std::pair<torch::Tensor, torch::Tensor> make_batch(const Loaded& data, const std::vector<size_t>& order, size_t begin,
-                                                   size_t end) {
+                                                   size_t end, std::mt19937_64* augment = nullptr) {
   const auto n = static_cast<int64_t>(end - begin);
   torch::Tensor x = torch::empty({n, kInputChannels, kInputSize, kInputSize}, torch::kFloat32);
   torch::Tensor y = torch::empty({n}, torch::kInt64);
   float* px = x.data_ptr<float>();
   int64_t* py = y.data_ptr<int64_t>();
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  cv::Mat flipped;
   for (int64_t i = 0; i < n; ++i) {
     const size_t k = order[begin + static_cast<size_t>(i)];
-    to_input_chw(data.images[k], px + i * kInputValues);
+    float* chw = px + i * kInputValues;
+    if (!augment) {
+      to_input_chw(data.images[k], chw);
+    } else {
+      std::mt19937_64& rng = *augment;
+      const bool flip = unit(rng) < 0.5f;
+      const float brightness = 0.9f + 0.2f * unit(rng);
+      float gain[kInputChannels];
+      for (float& g : gain) g = brightness * (0.95f + 0.1f * unit(rng));
+      if (flip) cv::flip(data.images[k], flipped, 1);
+      to_input_chw(flip ? flipped : data.images[k], chw);
+      constexpr int plane = kInputSize * kInputSize;
+      for (int c = 0; c < kInputChannels; ++c)
+        for (int j = 0; j < plane; ++j) chw[c * plane + j] = std::min(1.0f, chw[c * plane + j] * gain[c]);
+    }
     py[i] = data.labels[k];
   }
   return {x, y};
@@ -151,9 +170,21 @@ void check_options(const TrainOptions& o) {
   if (o.threads < 1) throw std::invalid_argument("threads must be >= 1");
   if (o.optimizer != "sgd" && o.optimizer != "adam")
     throw std::invalid_argument("optimizer must be sgd or adam, got '" + o.optimizer + "'");
+  if (o.lr_schedule != "constant" && o.lr_schedule != "cosine")
+    throw std::invalid_argument("learning-rate schedule must be constant or cosine, got '" + o.lr_schedule + "'");
+  if (!(o.lr_min_fraction >= 0.0 && o.lr_min_fraction <= 1.0))
+    throw std::invalid_argument("the minimum learning-rate fraction must be in [0, 1]");
 }
 
 }  // namespace
+
+double scheduled_lr(const TrainOptions& o, int64_t step, int64_t total_steps) {
+  if (o.lr_schedule != "cosine" || total_steps <= 1) return o.learning_rate;
+  const double f = static_cast<double>(std::clamp<int64_t>(step, 0, total_steps - 1)) /
+                   static_cast<double>(total_steps - 1);
+  const double lo = o.lr_min_fraction * o.learning_rate;
+  return lo + 0.5 * (o.learning_rate - lo) * (1.0 + std::cos(3.14159265358979323846 * f));
+}
 
 TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_step, const EpochFn& on_epoch) {
   check_options(options);
@@ -184,6 +215,7 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
   }
 
   std::mt19937_64 rng(options.seed);
+  std::mt19937_64 augment_rng(options.seed ^ 0x9e3779b97f4a7c15ULL);
   std::vector<size_t> order(train.images.size());
   std::iota(order.begin(), order.end(), size_t{0});
   const auto batch = static_cast<size_t>(options.batch_size);
@@ -196,7 +228,9 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
     int64_t correct = 0, seen = 0;
     for (int64_t step = 0; step < steps; ++step) {
       const size_t b = static_cast<size_t>(step) * batch, e = std::min(order.size(), b + batch);
-      auto [x, y] = make_batch(train, order, b, e);
+      auto [x, y] = make_batch(train, order, b, e, options.augment ? &augment_rng : nullptr);
+      const double lr = scheduled_lr(options, static_cast<int64_t>(epoch - 1) * steps + step, steps * options.epochs);
+      for (auto& group : opt->param_groups()) group.options().set_lr(lr);
       opt->zero_grad();
       const torch::Tensor logits = net->forward(x);
       const torch::Tensor loss = torch::nn::functional::cross_entropy(logits, y);
@@ -234,6 +268,7 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
     st.train_accuracy = static_cast<double>(correct) / static_cast<double>(std::max<int64_t>(seen, 1));
     st.seconds = secs;
     st.images_per_second = secs > 0 ? static_cast<double>(seen) / secs : 0.0;
+    st.learning_rate = scheduled_lr(options, static_cast<int64_t>(epoch) * steps - 1, steps * options.epochs);
     if (!val.images.empty()) {
       const Evaluation ev = evaluate(net, val);
       st.val_loss = ev.loss;
@@ -255,6 +290,8 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
   info.metadata["val_accuracy"] = std::to_string(report.val_confusion.accuracy());
   info.metadata["epochs"] = std::to_string(options.epochs);
   info.metadata["seed"] = std::to_string(options.seed);
+  info.metadata["lr_schedule"] = options.lr_schedule;
+  info.metadata["augment"] = options.augment ? "hflip, brightness 0.9-1.1, channel gain 0.95-1.05" : "none";
   write_onnx(export_weights(net), options.out_model, info);
   report.total_seconds = std::chrono::duration<double>(clock::now() - t_start).count();
   return report;

@@ -26,7 +26,20 @@ struct TrainOptions {
   int64_t max_per_class = 0;       // 0 = as many as the smallest class has
   uint64_t seed = 42;
   int threads = 2;                 // libtorch intra-op threads
+  // Learning rate over the run: "constant" (the paper's), or "cosine": from
+  // learning_rate down to lr_min_fraction x learning_rate along a half cosine,
+  // updated every batch.
+  std::string lr_schedule = "constant";
+  double lr_min_fraction = 0.01;
+  // Light augmentation of the training images only (seeded): horizontal flip
+  // (p = 0.5), brightness gain in [0.9, 1.1] and a per-channel colour gain in
+  // [0.95, 1.05], on the [0, 1] input. Small enough not to cross the class
+  // definitions (a light frame stays brighter than any dark one).
+  bool augment = false;
 };
+
+// Learning rate at `step` of `total_steps` (0-based) under options' schedule.
+double scheduled_lr(const TrainOptions& options, int64_t step, int64_t total_steps);
 
 struct EpochStats {
   int epoch = 0;                   // 1-based
@@ -34,6 +47,7 @@ struct EpochStats {
   double val_loss = 0, val_accuracy = 0;
   double seconds = 0;
   double images_per_second = 0;    // training throughput (forward + backward)
+  double learning_rate = 0;        // at the epoch's last batch
 };
 
 struct TrainReport {

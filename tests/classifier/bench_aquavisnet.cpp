@@ -41,6 +41,57 @@ void BM_Preprocess(benchmark::State& state) {
 }
 BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond);
 
+// The baseline for BM_Preprocess's resize: OpenCV 4.6's own INTER_AREA, which
+// for 640x480 -> 128x128 (scale 5 x 3.75) takes its generic area path.
+void BM_ResizeOpenCvInterArea(benchmark::State& state) {
+  cv::setNumThreads(1);
+  cv::Mat small;
+  for (auto _ : state) {
+    cv::resize(frame(), small, cv::Size(kInputSize, kInputSize), 0, 0, cv::INTER_AREA);
+    benchmark::DoNotOptimize(small.data);
+  }
+}
+BENCHMARK(BM_ResizeOpenCvInterArea)->Unit(benchmark::kMillisecond);
+
+// The preprocessing's resize (area_resize_bgr8, bit-identical for this size).
+void BM_ResizeOwnArea(benchmark::State& state) {
+  cv::Mat small;
+  for (auto _ : state) {
+    area_resize_bgr8(frame(), small, kInputSize, kInputSize);
+    benchmark::DoNotOptimize(small.data);
+  }
+}
+BENCHMARK(BM_ResizeOwnArea)->Unit(benchmark::kMillisecond);
+
+// Where OpenCV DNN spends a forward pass (1 thread): per-layer mean
+// milliseconds from Net::getPerfProfile, as counters.
+void BM_OpenCvForwardLayers(benchmark::State& state) {
+  cv::setNumThreads(1);
+  cv::dnn::Net net = cv::dnn::readNetFromONNX(model_path());
+  cv::Mat blob;
+  preprocess(frame(), blob);
+  const std::vector<cv::String> names = net.getLayerNames();
+  std::vector<double> sum(names.size(), 0.0);
+  int64_t runs = 0;
+  for (auto _ : state) {
+    net.setInput(blob);
+    cv::Mat out = net.forward();
+    benchmark::DoNotOptimize(out.data);
+    std::vector<double> t;
+    net.getPerfProfile(t);
+    for (size_t k = 0; k < t.size() && k < sum.size(); ++k) sum[k] += t[k];
+    ++runs;
+  }
+  const double to_ms = 1000.0 / cv::getTickFrequency() / static_cast<double>(std::max<int64_t>(runs, 1));
+  for (size_t k = 0; k < names.size(); ++k) {
+    std::string n = names[k];
+    const auto bang = n.rfind('!');
+    if (bang != std::string::npos) n = n.substr(bang + 1);
+    if (sum[k] * to_ms >= 0.005) state.counters[n + "_ms"] = sum[k] * to_ms;
+  }
+}
+BENCHMARK(BM_OpenCvForwardLayers)->Unit(benchmark::kMillisecond);
+
 // Resize + OpenCV DNN forward, `threads` OpenCV threads.
 void BM_OpenCvForward(benchmark::State& state) {
   cv::setNumThreads(static_cast<int>(state.range(0)));

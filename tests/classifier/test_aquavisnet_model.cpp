@@ -142,6 +142,37 @@ TEST(AquaVisNetModel, PreprocessingIsAreaResizeRgbOverTwoFiftyFive) {
   EXPECT_THROW(preprocess(cv::Mat(10, 10, CV_8UC1), blob), std::invalid_argument);
 }
 
+TEST(AquaVisNetModel, AreaResizeIsOpenCvsInterArea) {
+  // The preprocessing's own area resize against cv::resize(INTER_AREA): exact
+  // for the sizes the project feeds it (camera 640x480, classifier set
+  // 320x240, RUIE 400x300), within one grey level elsewhere, and the weights
+  // are really area weights (a random image's mean is kept).
+  cv::RNG rng(5);
+  for (const cv::Size size : {cv::Size(640, 480), cv::Size(320, 240), cv::Size(400, 300), cv::Size(1280, 720),
+                              cv::Size(1279, 719), cv::Size(200, 129), cv::Size(256, 256), cv::Size(100, 90)}) {
+    for (int kind = 0; kind < 2; ++kind) {
+      cv::Mat img(size, CV_8UC3);
+      if (kind == 0) rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+      else img = aie::test::synthetic_scene(3, size);
+      cv::Mat ours, theirs;
+      area_resize_bgr8(img, ours, kInputSize, kInputSize);
+      cv::resize(img, theirs, cv::Size(kInputSize, kInputSize), 0, 0, cv::INTER_AREA);
+      ASSERT_EQ(ours.size(), cv::Size(kInputSize, kInputSize));
+      ASSERT_EQ(ours.type(), CV_8UC3);
+      double max_diff = 0;
+      cv::Mat diff;
+      cv::absdiff(ours, theirs, diff);
+      cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+      const bool exact = size == cv::Size(640, 480) || size == cv::Size(320, 240) || size == cv::Size(400, 300);
+      EXPECT_LE(max_diff, exact ? 0.0 : 1.0) << size << " kind " << kind;
+      EXPECT_LE(cv::countNonZero(diff.reshape(1)), exact ? 0 : 49152 / 8) << size << " kind " << kind;
+      if (kind == 0 && size.width >= kInputSize && size.height >= kInputSize) {
+        EXPECT_NEAR(cv::mean(ours)[0], cv::mean(img)[0], 0.5) << size;
+      }
+    }
+  }
+}
+
 TEST(AquaVisNetOnnx, WeightsRoundTripThroughTheFile) {
   const fs::path dir = temp_dir("roundtrip");
   const Weights w = random_weights(7);

@@ -5,17 +5,20 @@
 // Preprocessing, in order:
 //   1. resize the BGR8 frame to 128x128 with cv::INTER_AREA (pixel-area
 //      averaging: no aliasing when shrinking a 640x480 frame; aspect ratio is
-//      not kept, the whole frame is seen);
+//      not kept, the whole frame is seen), computed by area_resize_bgr8;
 //   2. reorder channels to RGB (the PyTorch convention, so a model trained in
 //      Python with torchvision-style loading drops in);
 //   3. scale to float in [0, 1] (value / 255; no mean or std normalisation);
 //   4. lay out as NCHW, 1x3x128x128.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -53,6 +56,79 @@ inline int label_index(const std::string& name) {
   return -1;
 }
 
+namespace detail {
+// Pixel-area weights along one axis for shrinking `src` pixels to `dst`:
+// destination pixel i covers source [i s, (i + 1) s), s = src / dst, and each
+// source pixel weighs its overlap / s (the weights of one pixel sum to 1).
+struct AreaTaps {
+  std::vector<int> first, count;
+  std::vector<float> weight;  // count.size() x stride, zero-padded
+  int stride = 0;
+};
+inline AreaTaps area_taps(int src, int dst) {
+  AreaTaps t;
+  const double s = static_cast<double>(src) / dst;
+  t.stride = static_cast<int>(std::ceil(s)) + 1;
+  t.weight.assign(static_cast<size_t>(dst) * t.stride, 0.0f);
+  for (int i = 0; i < dst; ++i) {
+    const double a = i * s, b = (i + 1) * s;
+    const int k0 = static_cast<int>(std::floor(a)), k1 = std::min(src, static_cast<int>(std::ceil(b)));
+    t.first.push_back(k0);
+    t.count.push_back(k1 - k0);
+    for (int k = k0; k < k1; ++k)
+      t.weight[static_cast<size_t>(i) * t.stride + (k - k0)] =
+          static_cast<float>((std::min(b, k + 1.0) - std::max(a, static_cast<double>(k))) / s);
+  }
+  return t;
+}
+}  // namespace detail
+
+// cv::INTER_AREA shrinking of a BGR8 image, done as two separable passes
+// (rows, then columns) with precomputed weights: the same pixel-area average,
+// in about a third of OpenCV 4.6's CPU time for 640x480 -> 128x128, whose
+// scale (5 x 3.75) is not an integer and takes OpenCV's generic area path.
+// Bit-identical to cv::resize(INTER_AREA) for 640x480, 320x240 and 400x300
+// (test AquaVisNetModel.AreaResizeIsOpenCvsInterArea); for other sizes a few
+// values may differ by one grey level (float summation order). Integer
+// factors in both axes and enlargement are left to cv::resize, which has a
+// fast exact path for the first and uses bilinear for the second.
+inline void area_resize_bgr8(const cv::Mat& src, cv::Mat& dst, int width, int height) {
+  const bool integer_factors = src.cols % width == 0 && src.rows % height == 0;
+  if (integer_factors || src.cols < width || src.rows < height) {
+    cv::resize(src, dst, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+    return;
+  }
+  const detail::AreaTaps ty = detail::area_taps(src.rows, height), tx = detail::area_taps(src.cols, width);
+  const int row_values = src.cols * 3;
+  std::vector<float> acc(static_cast<size_t>(row_values));
+  dst.create(height, width, CV_8UC3);
+  for (int y = 0; y < height; ++y) {
+    // Vertical pass: a weighted sum of the source rows this output row covers.
+    std::fill(acc.begin(), acc.end(), 0.0f);
+    for (int j = 0; j < ty.count[y]; ++j) {
+      const float w = ty.weight[static_cast<size_t>(y) * ty.stride + j];
+      const uint8_t* s = src.ptr<uint8_t>(ty.first[y] + j);
+      float* a = acc.data();
+      for (int i = 0; i < row_values; ++i) a[i] += w * s[i];
+    }
+    // Horizontal pass over that row.
+    uint8_t* d = dst.ptr<uint8_t>(y);
+    for (int x = 0; x < width; ++x) {
+      const float* a = acc.data() + 3 * tx.first[x];
+      const float* w = tx.weight.data() + static_cast<size_t>(x) * tx.stride;
+      float b = 0, g = 0, r = 0;
+      for (int j = 0; j < tx.count[x]; ++j) {
+        b += w[j] * a[3 * j];
+        g += w[j] * a[3 * j + 1];
+        r += w[j] * a[3 * j + 2];
+      }
+      d[3 * x] = cv::saturate_cast<uint8_t>(b);
+      d[3 * x + 1] = cv::saturate_cast<uint8_t>(g);
+      d[3 * x + 2] = cv::saturate_cast<uint8_t>(r);
+    }
+  }
+}
+
 // Step 1: the network-sized BGR8 image (training caches this).
 inline cv::Mat resize_for_network(const cv::Mat& bgr) {
   if (bgr.empty()) throw std::invalid_argument("aquavisnet: empty image");
@@ -61,7 +137,7 @@ inline cv::Mat resize_for_network(const cv::Mat& bgr) {
                                 std::to_string(bgr.type()));
   if (bgr.rows == kInputSize && bgr.cols == kInputSize) return bgr;
   cv::Mat small;
-  cv::resize(bgr, small, cv::Size(kInputSize, kInputSize), 0, 0, cv::INTER_AREA);
+  area_resize_bgr8(bgr, small, kInputSize, kInputSize);
   return small;
 }
 

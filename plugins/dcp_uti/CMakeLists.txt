@@ -7,4 +7,4 @@ target_link_libraries(aie_dcp_uti_algo PUBLIC opencv_core PRIVATE opencv_imgproc
 set_target_properties(aie_dcp_uti_algo PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 aie_add_builtin_plugin(dcp_uti SOURCES plugin.cpp)
-target_link_libraries(dcp_uti PRIVATE aie_dcp_uti_algo)
+target_link_libraries(dcp_uti PRIVATE aie_dcp_uti_algo opencv_imgproc)

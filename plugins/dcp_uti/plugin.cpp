@@ -1,5 +1,6 @@
 // The dcp_uti enhancer plugin: DCP-UTI behind the AIE C ABI.
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "aie/sdk/opencv.hpp"
 #include "aie/sdk/plugin.hpp"
@@ -37,6 +38,10 @@ class DcpUtiEnhancer : public aie::sdk::Enhancer {
                    "(a white object or a lamp)"),
         number_param("chroma_tolerance", 0.08, 0.01, 0.5,
                      "largest L1 distance of a candidate's chromaticity from the water colour"),
+        number_param("denoise_sigma", 0.0, 0.0, 3.0,
+                     "Gaussian pre-smoothing before restoration (0 = off): dividing by a small t "
+                     "amplifies sensor noise by 1/t",
+                     "px"),
     };
   }
 
@@ -62,7 +67,12 @@ class DcpUtiEnhancer : public aie::sdk::Enhancer {
     s.bright_fraction = p.number("bright_fraction");
     s.chromatic_check = p.flag("chromatic_check");
     s.chroma_tolerance = p.number("chroma_tolerance");
-    const cv::Mat src = aie::sdk::as_mat(in);
+    cv::Mat src = aie::sdk::as_mat(in);
+    const double sigma = p.number("denoise_sigma");
+    if (sigma > 0) {
+      cv::GaussianBlur(src, smooth_, cv::Size(0, 0), sigma);
+      src = smooth_;
+    }
     cv::Mat dst = aie::sdk::as_mat(out);
     aie::dcp_uti::DcpReport r;
     if (dst.data == src.data) {  // in-place call: work on a copy of the input
@@ -81,6 +91,7 @@ class DcpUtiEnhancer : public aie::sdk::Enhancer {
 
  private:
   aie::dcp_uti::DcpUtiProcessor processor_;  // buffers reused from frame to frame
+  cv::Mat smooth_;                            // the pre-smoothed input, when denoise_sigma > 0
 };
 
 }  // namespace

@@ -51,11 +51,26 @@ aie::v1::Step turbid_step(const StrategyConfig& c, double uism, std::ostringstre
   const double clear = ramp(uism, c.uism_turbid, c.uism_clear);  // 0 turbid .. 1 clear
   const double omega = c.omega_max - clear * (c.omega_max - c.omega_min);
   const double clarity = c.clarity_max - clear * (c.clarity_max - c.clarity_min);
+  const double sigma = c.dehaze_denoise_max - clear * (c.dehaze_denoise_max - c.dehaze_denoise_min);
   aie::v1::Step s;
   s.set_plugin(c.turbid_enhancer);
   add_number(s, "omega", omega);
   add_number(s, "clarity", clarity);
-  why << "UISM " << uism << " -> omega " << omega << ", clarity " << clarity;
+  add_number(s, "denoise_sigma", sigma);
+  why << "UISM " << uism << " -> omega " << omega << ", clarity " << clarity << ", denoise " << sigma;
+  return s;
+}
+
+// The contrast left low by dehazing, equalised gently (fixed, mild settings:
+// the frame is not dark, so the low-light ramp does not apply).
+aie::v1::Step after_dehaze_step(const StrategyConfig& c, std::ostringstream& why) {
+  aie::v1::Step s;
+  s.set_plugin(c.lowlight_enhancer);
+  for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, c.after_dehaze_beta);
+  add_integer(s, "grid_cols", 8);
+  add_integer(s, "grid_rows", 8);
+  add_number(s, "denoise_sigma", c.after_dehaze_denoise);
+  why << "equalise: beta " << c.after_dehaze_beta << ", grid 8x8, denoise " << c.after_dehaze_denoise;
   return s;
 }
 
@@ -81,6 +96,10 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
     *plan.add_stages()->mutable_step() = lowlight_step(c, a.metrics().brightness(), why);
   } else if (turbid && !dark) {
     *plan.add_stages()->mutable_step() = turbid_step(c, a.metrics().uism(), why);
+    if (c.equalise_after_dehaze) {
+      why << "; then ";
+      *plan.add_stages()->mutable_step() = after_dehaze_step(c, why);
+    }
   } else if (c.combined == "parallel") {
     auto* g = plan.add_stages()->mutable_parallel();
     g->set_method(aie::v1::MAX_CONTRAST);

@@ -24,7 +24,16 @@ struct StrategyConfig {
   // UISM (FUnIE convention) between which the DCP-UTI parameters are interpolated.
   double uism_turbid = 1.5, uism_clear = 5.5;
   double omega_min = 0.80, omega_max = 0.95;      // haze removed at clear .. turbid
-  double clarity_min = 0.2, clarity_max = 1.5;    // detail gain at clear .. turbid
+  double clarity_min = 0.0, clarity_max = 0.3;    // detail gain at clear .. turbid
+  // Pre-smoothing (px) before DCP-UTI at clear .. turbid: the recovery divides
+  // by t, so it amplifies sensor noise most where the water is thickest.
+  double dehaze_denoise_min = 0.5, dehaze_denoise_max = 1.5;
+  // After DCP-UTI on a turbid frame, SUB-CLAHE with this clip factor, an 8x8
+  // grid and this pre-smoothing (px): dehazing restores the colour balance but
+  // leaves the contrast low. equalise_after_dehaze = false keeps the paper's
+  // DCP-UTI-only plan.
+  bool equalise_after_dehaze = true;
+  double after_dehaze_beta = 0.01, after_dehaze_denoise = 1.0;
   // lowlight_turbid: "serial" (turbid enhancer, then low-light enhancer) or
   // "parallel" (both on the frame, fused by local contrast with weights from
   // how dark and how turbid it is).

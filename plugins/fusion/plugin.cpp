@@ -27,6 +27,12 @@ class FusionPlugin : public aie::sdk::Fusion {
         number_param("omega_max", d.omega_max, 0.5, 1.0, "DCP-UTI omega for the most turbid frames"),
         number_param("clarity_min", d.clarity_min, 0.0, 3.0, "DCP-UTI clarity for the clearest turbid frames"),
         number_param("clarity_max", d.clarity_max, 0.0, 3.0, "DCP-UTI clarity for the most turbid frames"),
+        number_param("dehaze_denoise_min", d.dehaze_denoise_min, 0.0, 3.0, "DCP-UTI pre-smoothing (px) for the clearest turbid frames"),
+        number_param("dehaze_denoise_max", d.dehaze_denoise_max, 0.0, 3.0, "DCP-UTI pre-smoothing (px) for the most turbid frames"),
+        aie::sdk::flag_param("equalise_after_dehaze", d.equalise_after_dehaze,
+                             "turbid frames: SUB-CLAHE after DCP-UTI (false: DCP-UTI alone, the paper's plan)"),
+        number_param("after_dehaze_beta", d.after_dehaze_beta, 0.0, 1.0, "SUB-CLAHE clip factor after DCP-UTI on turbid frames"),
+        number_param("after_dehaze_denoise", d.after_dehaze_denoise, 0.0, 3.0, "SUB-CLAHE pre-smoothing (px) after DCP-UTI on turbid frames"),
         aie::sdk::text_param("combined", d.combined, {"serial", "parallel"},
                              "lowlight_turbid frames: serial (dehaze, then equalise) or parallel (fused)"),
     };
@@ -49,6 +55,11 @@ class FusionPlugin : public aie::sdk::Fusion {
     cfg_.omega_max = p.number("omega_max");
     cfg_.clarity_min = p.number("clarity_min");
     cfg_.clarity_max = p.number("clarity_max");
+    cfg_.dehaze_denoise_min = p.number("dehaze_denoise_min");
+    cfg_.dehaze_denoise_max = p.number("dehaze_denoise_max");
+    cfg_.equalise_after_dehaze = p.flag("equalise_after_dehaze");
+    cfg_.after_dehaze_beta = p.number("after_dehaze_beta");
+    cfg_.after_dehaze_denoise = p.number("after_dehaze_denoise");
     cfg_.combined = p.text("combined");
     if (cfg_.brightness_bright <= cfg_.brightness_dark)
       throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: brightness_bright must exceed brightness_dark", "brightness_bright");

@@ -137,6 +137,34 @@ TEST(DcpUti, RecoversBackgroundLightAndRaisesPsnr) {
   EXPECT_GT(detail(d.image), 1.2 * detail(r.image)) << "clarity should add detail";
 }
 
+TEST(DcpUti, PreSmoothingKeepsSensorNoiseFromBeingAmplifiedByTheRecovery) {
+  // Sensor noise is added after the water (the camera sees the hazy scene);
+  // E = (U - B) / t + B multiplies it by 1/t, up to 5x here.
+  const Synthetic s = synthetic(false);
+  cv::Mat noise(s.hazy.size(), CV_16SC3), noisy;
+  cv::RNG rng(3);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 4);
+  s.hazy.convertTo(noisy, CV_16SC3);
+  noisy += noise;
+  noisy.convertTo(noisy, CV_8UC3);
+  const cv::Rect scene_part(kStripWidth, 0, s.clear.cols - kStripWidth, s.clear.rows);
+  Instance raw(plugin(), params({{"clarity", 0.0}}));
+  Instance smoothed(plugin(), params({{"clarity", 0.0}, {"denoise_sigma", 1.5}}));
+  const auto a = raw.enhance(noisy);
+  const auto b = smoothed.enhance(noisy);
+  ASSERT_EQ(a.status, AIE_OK) << a.error;
+  ASSERT_EQ(b.status, AIE_OK) << b.error;
+  const double psnr_raw = cv::PSNR(a.image(scene_part), s.clear(scene_part));
+  const double psnr_smoothed = cv::PSNR(b.image(scene_part), s.clear(scene_part));
+  std::cout << "noisy hazy image restored: PSNR " << psnr_raw << " dB without pre-smoothing, " << psnr_smoothed
+            << " dB with sigma 1.5\n";
+  EXPECT_GT(psnr_smoothed, psnr_raw + 2.0);
+  EXPECT_NEAR(b.metrics.at("background_g"), kWater[1], 8.0);
+  std::string err;
+  EXPECT_EQ(Instance::try_create(plugin(), params({{"denoise_sigma", 3.5}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_NE(err.find("denoise_sigma"), std::string::npos) << err;
+}
+
 TEST(DcpUti, ChromaticCheckDoesNotTakeAWhiteObjectForTheWater) {
   const Synthetic s = synthetic(true);
   Instance checked(plugin(), params({{"clarity", 0.0}}));

@@ -71,12 +71,12 @@ TEST(FusionPlugin, DarkerFramesGetStrongerSubClahe) {
   EXPECT_EQ(param(bright.stages(0).step(), "grid_rows"), 8);
 }
 
-TEST(FusionPlugin, BlurrierFramesGetMoreDehazingAndClarity) {
+TEST(FusionPlugin, BlurrierFramesGetMoreDehazingClarityAndPreSmoothing) {
   auto reg = builtins();
   Fusion f(reg.get("fusion"));
   auto murky = f.plan(frame("turbid", 2.0, 0.8));
   auto mild = f.plan(frame("turbid", 2.0, 5.0));
-  ASSERT_EQ(murky.stages_size(), 1);
+  ASSERT_EQ(murky.stages_size(), 2);
   const auto& a = murky.stages(0).step();
   const auto& b = mild.stages(0).step();
   EXPECT_EQ(a.plugin(), "dcp_uti");
@@ -84,6 +84,33 @@ TEST(FusionPlugin, BlurrierFramesGetMoreDehazingAndClarity) {
   expect_valid(reg, b);
   EXPECT_GT(param(a, "omega"), param(b, "omega"));
   EXPECT_GT(param(a, "clarity"), param(b, "clarity"));
+  // Thicker water: the recovery divides by a smaller t, so more pre-smoothing.
+  EXPECT_GT(param(a, "denoise_sigma"), param(b, "denoise_sigma"));
+  EXPECT_DOUBLE_EQ(param(a, "denoise_sigma"), 1.5);
+}
+
+TEST(FusionPlugin, TurbidFramesAreEqualisedAfterDehazingUnlessAskedForThePapersPlan) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  auto plan = f.plan(frame("turbid", 2.0, 2.0));
+  ASSERT_EQ(plan.stages_size(), 2);
+  EXPECT_EQ(plan.stages(0).step().plugin(), "dcp_uti");
+  const auto& eq = plan.stages(1).step();
+  EXPECT_EQ(eq.plugin(), "clahe_sub");
+  expect_valid(reg, eq);
+  EXPECT_EQ(param(eq, "grid_cols"), 8);
+  EXPECT_DOUBLE_EQ(param(eq, "beta_b"), 0.01);
+  EXPECT_DOUBLE_EQ(param(eq, "denoise_sigma"), 1.0);
+  EXPECT_NE(plan.reason().find("equalise"), std::string::npos) << plan.reason();
+
+  aie::v1::ParamSet ps;
+  auto* p = ps.add_params();
+  p->set_name("equalise_after_dehaze");
+  p->set_flag(false);
+  Fusion paper(reg.get("fusion"), ps);
+  auto only = paper.plan(frame("turbid", 2.0, 2.0));
+  ASSERT_EQ(only.stages_size(), 1);
+  EXPECT_EQ(only.stages(0).step().plugin(), "dcp_uti");
 }
 
 TEST(FusionPlugin, LowlightTurbidIsSerialByDefaultAndParallelOnRequest) {

@@ -65,7 +65,7 @@ TEST(ShippedMissions, DefaultMissionAdaptsTheChainToTheWater) {
   EXPECT_FALSE(r.label.empty());
   EXPECT_TRUE(r.assessment.metrics().has_brightness());
   const std::map<std::string, std::string> expected_chain = {
-      {"normal", "none"}, {"lowlight", "clahe_sub"}, {"turbid", "dcp_uti"}, {"lowlight_turbid", "dcp_uti>clahe_sub"}};
+      {"normal", "none"}, {"lowlight", "clahe_sub"}, {"turbid", "dcp_uti>clahe_sub"}, {"lowlight_turbid", "dcp_uti>clahe_sub"}};
   ASSERT_TRUE(expected_chain.count(r.label)) << r.label;
   EXPECT_EQ(r.chain, expected_chain.at(r.label)) << r.plan.reason();
 }

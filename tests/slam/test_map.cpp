@@ -101,6 +101,44 @@ TEST(Map, ACulledKeyframeKeepsFollowingItsParent) {
   EXPECT_TRUE(kf2->pose_cw().isApprox(before * shift));
 }
 
+TEST(Map, ACulledKeyframeFreesItsFeaturesButTheTrajectoryStillFollowsIt) {
+  // Points 0..29 seen by 0, 1, 2, 3; 30..49 by 1, 2; 50..79 by 0, 1: keyframe 2's
+  // parent is 1, 1's is 0.
+  SmallMap m(4, 80, [](int i) {
+    if (i < 30) return std::vector<int>{0, 1, 2, 3};
+    if (i < 50) return std::vector<int>{1, 2};
+    return std::vector<int>{0, 1};
+  });
+  auto kf2 = m.keyframes[2];  // as a trajectory record would hold it
+  ASSERT_EQ(kf2->parent, m.keyframes[1]);
+  ASSERT_EQ(m.keyframes[1]->parent, m.keyframes[0]);
+  std::weak_ptr<const Features> features = kf2->features;
+  ASSERT_FALSE(features.expired());
+  ASSERT_EQ(kf2->map_points.size(), 80u);
+  const Eigen::Isometry3d before = kf2->T_cw;
+  m.map.erase_keyframe(kf2.get());
+  // Features, descriptors, point slots and edges are released...
+  EXPECT_TRUE(features.expired());
+  EXPECT_EQ(kf2->features, nullptr);
+  EXPECT_EQ(kf2->size(), 0u);
+  EXPECT_TRUE(kf2->map_points.empty());
+  EXPECT_EQ(kf2->map_points.capacity(), 0u);
+  EXPECT_TRUE(kf2->covisibility.empty());
+  for (const auto& [pid, mp] : m.map.points()) EXPECT_EQ(mp->observations.count(2), 0u);
+  // ...and the pose still reconstructs through the parent, also after the
+  // parent is culled in turn and the grandparent moves.
+  ASSERT_NE(kf2->parent, nullptr);
+  EXPECT_TRUE(kf2->pose_cw().isApprox(before));
+  std::weak_ptr<const Features> parent_features = m.keyframes[1]->features;
+  m.map.erase_keyframe(m.keyframes[1].get());
+  EXPECT_TRUE(parent_features.expired());
+  EXPECT_TRUE(kf2->pose_cw().isApprox(before));
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() = Eigen::Vector3d(0, 0.2, 0);
+  m.keyframes[0]->T_cw = m.keyframes[0]->T_cw * shift;
+  EXPECT_TRUE(kf2->pose_cw().isApprox(before * shift));
+}
+
 TEST(Map, ErasingAPointClearsItsSlotsAndFreesIt) {
   SmallMap m(3, 10, [](int) { return std::vector<int>{0, 1, 2}; });
   MapPoint* p = m.points[4].lock().get();

@@ -84,12 +84,16 @@ void Map::erase_keyframe(KeyFrame* keyframe) {
   }
   keyframe->children.clear();
   keyframe->bad = true;
+  // What is left is what the trajectory needs: the parent link and the pose relative to it.
+  std::vector<std::shared_ptr<MapPoint>>().swap(keyframe->map_points);
+  keyframe->features.reset();
   if (keyframes_.erase(keyframe->id)) ++keyframes_culled;
 }
 
 void Map::clear() {
   for (auto& [kid, kf] : keyframes_) {
-    kf->map_points.clear();
+    std::vector<std::shared_ptr<MapPoint>>().swap(kf->map_points);
+    kf->features.reset();
     kf->covisibility.clear();
     kf->children.clear();
     kf->parent.reset();

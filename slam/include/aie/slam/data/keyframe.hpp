@@ -1,5 +1,6 @@
 // Keyframes, map points and the maps that own them. Every mutable field here is
-// guarded by the owning Map's mutex; features are immutable and need no lock.
+// guarded by the owning Map's mutex; the features themselves are immutable, but
+// a culled keyframe drops its pointer to them (under the mutex).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -25,14 +26,17 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   const double timestamp;
   const std::shared_ptr<const CameraGeometry> camera;
   const std::shared_ptr<const ScalePyramid> pyramid;
-  const std::shared_ptr<const Features> features;
+  // Null once the keyframe is culled: only the trajectory still needs it, through
+  // its parent link and T_c_parent_at_cull.
+  std::shared_ptr<const Features> features;
 
   Eigen::Isometry3d T_cw;
   std::vector<std::shared_ptr<MapPoint>> map_points;  // per keypoint
   // Covisibility graph: neighbour id -> (neighbour, shared points).
   std::map<uint64_t, std::pair<KeyFrame*, int>> covisibility;
-  // Spanning tree. A culled keyframe keeps its parent and its pose relative to
-  // it so frames that referenced it still follow the map.
+  // Spanning tree. A culled keyframe keeps only its parent and its pose relative
+  // to it (features, point slots and edges are released) so that frames that
+  // referenced it still follow the map.
   std::shared_ptr<KeyFrame> parent;
   std::map<uint64_t, KeyFrame*> children;
   Eigen::Isometry3d T_c_parent_at_cull = Eigen::Isometry3d::Identity();
@@ -44,7 +48,7 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   Eigen::Vector3d camera_center() const { return T_cw.inverse().translation(); }
   // Current world->camera pose, through the parent chain when culled.
   Eigen::Isometry3d pose_cw() const;
-  size_t size() const { return features->size(); }
+  size_t size() const { return features ? features->size() : 0; }
   // Neighbours by decreasing weight (ties by id), at most n (n < 0: all).
   std::vector<KeyFrame*> best_covisibles(int n) const;
   // Map points seen by at least min_observations keyframes.

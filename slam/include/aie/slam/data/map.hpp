@@ -28,6 +28,8 @@ class Map {
   void erase_point(MapPoint* point);
   // Marks the keyframe bad, removes its observations (points left with fewer than
   // two are erased), its covisibility edges, re-parents its children and drops it.
+  // It releases its features and point slots; what stays (for trajectory records
+  // that refer to it) is its parent link and its pose relative to the parent.
   void erase_keyframe(KeyFrame* keyframe);
   // Removes one observation; the point is erased when fewer than two remain.
   void erase_observation(KeyFrame* keyframe, int index);

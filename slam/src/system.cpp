@@ -20,6 +20,9 @@ Config checked(Config c) {
   if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
   if (c.local_ba_window < 1) throw std::invalid_argument("slam config: local_ba_window must be >= 1");
   if (c.local_ba_iterations < 0) throw std::invalid_argument("slam config: local_ba_iterations must be >= 0");
+  if (!(c.keyframe_tracked_ratio > 0 && c.keyframe_tracked_ratio <= 1))
+    throw std::invalid_argument("slam config: keyframe_tracked_ratio must be in (0, 1]");
+  if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");
@@ -166,6 +169,7 @@ Stats System::stats() const {
     st.map_points_culled += map->points_culled;
   }
   st.maps = static_cast<int>(impl_->atlas.maps().size());
+  st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
   st.step_times_ms = impl_->times.totals();
   return st;
 }

@@ -100,6 +100,8 @@ int main(int argc, char** argv) {
   int features = 1000;
   aie::slam::Config defaults;
   int ba_window = defaults.local_ba_window, ba_iterations = defaults.local_ba_iterations;
+  int busy_queue = defaults.busy_keyframe_queue;
+  double kf_ratio = defaults.keyframe_tracked_ratio;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -111,6 +113,10 @@ int main(int argc, char** argv) {
       "quiet", po::bool_switch(&quiet), "no progress line")(
       "ba-window", po::value(&ba_window)->default_value(ba_window), "local BA: covisible keyframes optimised")(
       "ba-iterations", po::value(&ba_iterations)->default_value(ba_iterations), "local BA: iterations of the second pass")(
+      "busy-queue", po::value(&busy_queue)->default_value(busy_queue),
+      "keyframes queued while local mapping is busy (0: none, ORB-SLAM's monocular rule)")(
+      "kf-ratio", po::value(&kf_ratio)->default_value(kf_ratio),
+      "keyframe when fewer than this share of the reference keyframe's points are tracked")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
       "frames", po::value(&sim_frames)->default_value(600), "frames to simulate (20 fps)")(
       "condition", po::value(&condition)->default_value("normal"), "simulator water condition")(
@@ -165,6 +171,8 @@ int main(int argc, char** argv) {
     config.deterministic = deterministic;
     config.local_ba_window = ba_window;
     config.local_ba_iterations = ba_iterations;
+    config.busy_keyframe_queue = busy_queue;
+    config.keyframe_tracked_ratio = kf_ratio;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;
@@ -199,6 +207,7 @@ int main(int argc, char** argv) {
     std::printf("maps                 %d\n", stats.maps);
     std::printf("keyframes            %d (culled %d)\n", stats.keyframes, stats.keyframes_culled);
     std::printf("map_points           %d (culled %d)\n", stats.map_points, stats.map_points_culled);
+    std::printf("local_ba_aborted     %d\n", stats.local_ba_aborted);
     for (const auto& [step, t] : stats.step_times_ms)
       std::printf("step %-28s %8.1f ms total %6d calls %7.2f ms/call\n", step.c_str(), t.first, t.second, t.first / std::max(1, t.second));
     for (const auto& [reason, n] : stats.init_failures) std::printf("init_failure %-20s %d\n", reason.c_str(), n);
@@ -220,6 +229,28 @@ int main(int argc, char** argv) {
         std::printf("ate_rms_m            n/a (%d tracked poses)\n", matched);
       else
         std::printf("ate_rms_m            %.4f over %d poses (%.3f%% of %.2f m travelled)\n", ate, matched, 100.0 * ate / length, length);
+      // Drift diagnosis: the same alignment over the first 10, 20, ... s only, and
+      // over separate 5 s windows (local accuracy, no drift between windows).
+      if (matched >= 3 && !best.empty()) {
+        std::printf("ate_rms_prefix_mm   ");
+        for (double span = 10; span < best.back().timestamp - best.front().timestamp + 10; span += 10) {
+          std::vector<StampedPose> prefix;
+          for (const auto& p : best)
+            if (p.timestamp < best.front().timestamp + span) prefix.push_back(p);
+          std::printf(" %.0fs:%.2f", span, 1e3 * aie::slam::test::ate_rms_sim3(prefix, seq.truth, nullptr));
+        }
+        double window_sum = 0;
+        int windows = 0;
+        for (double t0 = best.front().timestamp; t0 < best.back().timestamp; t0 += 5) {
+          std::vector<StampedPose> w;
+          for (const auto& p : best)
+            if (p.timestamp >= t0 && p.timestamp < t0 + 5) w.push_back(p);
+          if (w.size() < 20) continue;
+          window_sum += aie::slam::test::ate_rms_sim3(w, seq.truth, nullptr);
+          ++windows;
+        }
+        std::printf("\nate_rms_5s_windows_mm %.2f (mean of %d)\n", windows ? 1e3 * window_sum / windows : 0.0, windows);
+      }
     }
   } catch (const std::exception& e) {
     std::cerr << "bench_slam: " << e.what() << "\n";

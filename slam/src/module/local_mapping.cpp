@@ -1,6 +1,7 @@
 #include "aie/slam/module/local_mapping.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -50,6 +51,7 @@ void LocalMapping::insert(const std::shared_ptr<Map>& map, const std::shared_ptr
     std::lock_guard<std::mutex> lock(queue_mutex_);
     queue_.push_back({map, keyframe});
   }
+  abort_ba_ = true;
   queue_cv_.notify_one();
 }
 
@@ -126,6 +128,7 @@ void LocalMapping::process(const Job& job) {
     std::lock_guard<std::mutex> lock(map.mutex);
     if (!kf.bad) fuse_with_neighbours(map, kf);
   }
+  abort_ba_ = false;
   if (!(threaded_ && queued() > 0)) {
     {
       ScopedStep step(times_, "lm_local_ba");
@@ -261,17 +264,25 @@ void LocalMapping::fuse_with_neighbours(Map& map, KeyFrame& kf) {
 
 void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
   BundleAdjuster ba;
+  const auto t0 = std::chrono::steady_clock::now();
   {
     std::lock_guard<std::mutex> lock(map.mutex);
     if (kf.bad || map.keyframes().size() < 2) return;
     ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40), config_.local_ba_window);
   }
-  ba.solve(5, config_.local_ba_iterations);  // without the lock: tracking goes on
-  if (std::getenv("AIE_SLAM_DEBUG"))
-    std::fprintf(stderr, "local BA kf %llu: %zu keyframes %zu points %zu observations\n", (unsigned long long)kf.id,
-                 ba.keyframe_count(), ba.point_count(), ba.observation_count());
+  const auto t1 = std::chrono::steady_clock::now();
+  // Without the lock: tracking goes on, and may cut the BA short for a new keyframe.
+  const bool complete = ba.solve(5, config_.local_ba_iterations, threaded_ ? &abort_ba_ : nullptr);
+  if (!complete) ++ba_aborted_;
+  const auto t2 = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(map.mutex);
   ba.apply(map);
+  if (std::getenv("AIE_SLAM_DEBUG")) {
+    const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    std::fprintf(stderr, "local BA kf %llu: %zu keyframes %zu points %zu observations, collect %.1f solve %.1f apply %.1f ms%s\n",
+                 (unsigned long long)kf.id, ba.keyframe_count(), ba.point_count(), ba.observation_count(), ms(t0, t1),
+                 ms(t1, t2), ms(t2, std::chrono::steady_clock::now()), complete ? "" : " (cut short)");
+  }
 }
 
 void LocalMapping::cull_keyframes(Map& map, KeyFrame& kf) {

@@ -410,7 +410,6 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
 }
 
 bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
-  if (local_mapping_.queued() >= 3) return false;  // local mapping is behind: let it catch up
   const std::shared_ptr<Map> map = atlas_.active_map();
   const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
   const int reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
@@ -418,8 +417,16 @@ bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
                                      : frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.synchronous_busy_frames);
   const bool waited_max = frame.id >= last_keyframe_frame_id_ + max_frames_between_keyframes_;
   const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
-  const bool few_tracked = inliers < 0.9 * reference_matches && inliers > 15;
-  return (waited_max || can_insert) && few_tracked;
+  const bool few_tracked = inliers < config_.keyframe_tracked_ratio * reference_matches && inliers > 15;
+  if (std::getenv("AIE_SLAM_DEBUG"))
+    std::fprintf(stderr, "kfdec frame %llu inliers %d ref %d idle %d waited %d queued %zu\n", (unsigned long long)frame.id,
+                 inliers, reference_matches, idle, waited_max, local_mapping_.queued());
+  if (!((waited_max || can_insert) && few_tracked)) return false;
+  if (idle || !config_.threaded) return true;
+  // Local mapping is busy (ORB-SLAM's monocular rule): cut its local BA short
+  // so that it takes the keyframe of one of the next frames.
+  local_mapping_.interrupt_ba();
+  return local_mapping_.queued() < static_cast<size_t>(config_.busy_keyframe_queue);
 }
 
 void Tracking::create_keyframe(Frame& frame) {

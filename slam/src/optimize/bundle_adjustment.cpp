@@ -84,6 +84,25 @@ ceres::Solver::Options solver_options(int iterations, ceres::LinearSolverType ty
   return options;
 }
 
+// Stops a solve between iterations when the flag goes up (the step reached so
+// far is kept: SOLVER_TERMINATE_SUCCESSFULLY updates the parameter blocks).
+class AbortCallback : public ceres::IterationCallback {
+ public:
+  explicit AbortCallback(const std::atomic<bool>* flag) : flag_(flag) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    if (flag_ && flag_->load(std::memory_order_relaxed)) {
+      aborted_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  bool aborted() const { return aborted_ || (flag_ && flag_->load(std::memory_order_relaxed)); }
+
+ private:
+  const std::atomic<bool>* flag_;
+  bool aborted_ = false;
+};
+
 }  // namespace
 
 int optimize_pose(Frame& frame) {
@@ -227,8 +246,9 @@ void BundleAdjuster::collect_global(const Map& map) {
   }
 }
 
-void BundleAdjuster::solve(int first_iterations, int second_iterations) {
-  if (observations_.empty()) return;
+bool BundleAdjuster::solve(int first_iterations, int second_iterations, const std::atomic<bool>* abort) {
+  if (observations_.empty()) return true;
+  AbortCallback callback(abort);
   ceres::HuberLoss huber(std::sqrt(kChi2Mono));
   auto classify = [&]() {
     for (Observation& o : observations_) {
@@ -261,14 +281,19 @@ void BundleAdjuster::solve(int first_iterations, int second_iterations) {
     ceres::Solver::Summary summary;
     // Few cameras: the reduced camera system is small and dense.
     const auto solver = poses_.size() <= 80 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
-    ceres::Solve(solver_options(iterations, solver), &problem, &summary);
+    ceres::Solver::Options options = solver_options(iterations, solver);
+    if (abort) options.callbacks.push_back(&callback);
+    ceres::Solve(options, &problem, &summary);
   };
+  if (callback.aborted()) return false;
   run(first_iterations, true, false);
   classify();
+  if (callback.aborted()) return false;
   if (second_iterations > 0) {
     run(second_iterations, false, true);
     classify();
   }
+  return !callback.aborted();
 }
 
 int BundleAdjuster::apply(Map& map) {

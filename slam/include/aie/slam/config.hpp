@@ -23,9 +23,16 @@ struct Config {
   // Tracking
   int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure
   int max_frames_between_keyframes = 0;  // 0: use the camera fps
+  // A keyframe is wanted when the frame tracks fewer than this share of the
+  // reference keyframe's points (seen by 3 keyframes or more); ORB-SLAM: 0.9.
+  double keyframe_tracked_ratio = 0.9;
   // Synchronous mode has no busy local mapping to pace keyframes; it counts as
   // busy for this many frames after each keyframe instead.
   int synchronous_busy_frames = 2;
+  // While local mapping is busy a keyframe is queued only when fewer than this
+  // many are waiting (0: never, ORB-SLAM's monocular rule; tracking then just
+  // cuts the running local BA short and inserts on a later frame).
+  int busy_keyframe_queue = 0;
   // Local mapping
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed

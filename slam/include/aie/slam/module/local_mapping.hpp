@@ -40,10 +40,14 @@ class LocalMapping {
   // True when nothing is queued or being processed.
   bool idle() const;
   size_t queued() const;
+  // Threaded mode: cuts the running local BA short (tracking wants to insert a
+  // keyframe). Inserting a keyframe does the same.
+  void interrupt_ba() { abort_ba_ = true; }
   // Processes what is queued, then joins the thread. Idempotent.
   void stop();
 
   int keyframes_processed() const { return processed_.load(); }
+  int local_ba_aborted() const { return ba_aborted_.load(); }
 
  private:
   struct Job {
@@ -67,6 +71,8 @@ class LocalMapping {
   std::deque<Job> queue_;
   bool stop_requested_ = false;
   std::atomic<bool> busy_{false};
+  std::atomic<bool> abort_ba_{false};
+  std::atomic<int> ba_aborted_{0};
   std::atomic<int> processed_{0};
   std::thread thread_;
   std::shared_ptr<Map> recent_map_;                   // the map recent_points_ belong to

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -32,8 +33,11 @@ class BundleAdjuster {
   // Every keyframe and point of the map; the origin keyframe is fixed.
   void collect_global(const Map& map);
   // Two passes: `first_iterations` with Huber, outliers dropped, then
-  // `second_iterations` without. No lock needed.
-  void solve(int first_iterations, int second_iterations);
+  // `second_iterations` without. No lock needed. When `abort` is given and
+  // becomes true (tracking has a new keyframe waiting), the solver stops after
+  // its current iteration, keeps what it reached and skips the second pass.
+  // Returns false when it was cut short.
+  bool solve(int first_iterations, int second_iterations, const std::atomic<bool>* abort = nullptr);
   // Writes poses and points back (skipping culled ones) and erases the
   // observations that stayed outliers. Caller holds the lock. Returns the
   // number of observations erased.

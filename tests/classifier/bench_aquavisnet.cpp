@@ -107,6 +107,25 @@ void BM_OpenCvForward(benchmark::State& state) {
 }
 BENCHMARK(BM_OpenCvForward)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond);
 
+// The same at 1 thread with cv::resize(INTER_AREA) in place of the
+// preprocessing's own area resize (identical output for 640x480): the
+// baseline that shows what the own resize saves per network run.
+void BM_OpenCvForwardCvResize(benchmark::State& state) {
+  cv::setNumThreads(1);
+  cv::dnn::Net net = cv::dnn::readNetFromONNX(model_path());
+  cv::Mat small, blob;
+  const int shape[] = {1, kInputChannels, kInputSize, kInputSize};
+  for (auto _ : state) {
+    cv::resize(frame(), small, cv::Size(kInputSize, kInputSize), 0, 0, cv::INTER_AREA);
+    blob.create(4, shape, CV_32F);
+    to_input_chw(small, blob.ptr<float>());
+    net.setInput(blob);
+    cv::Mat out = net.forward();
+    benchmark::DoNotOptimize(out.data);
+  }
+}
+BENCHMARK(BM_OpenCvForwardCvResize)->Unit(benchmark::kMillisecond);
+
 // Through the plugin ABI, every_n = N: the mean cost per frame.
 void BM_PluginClassify(benchmark::State& state) {
   cv::setNumThreads(1);

@@ -24,7 +24,7 @@ struct StrategyConfig {
   // UISM (FUnIE convention) between which the DCP-UTI parameters are interpolated.
   double uism_turbid = 1.5, uism_clear = 5.5;
   double omega_min = 0.80, omega_max = 0.95;      // haze removed at clear .. turbid
-  double clarity_min = 0.0, clarity_max = 0.3;    // detail gain at clear .. turbid
+  double clarity_min = 0.2, clarity_max = 1.5;    // detail gain at clear .. turbid
   // Pre-smoothing (px) before DCP-UTI at clear .. turbid: the recovery divides
   // by t, so it amplifies sensor noise most where the water is thickest.
   double dehaze_denoise_min = 0.5, dehaze_denoise_max = 1.5;

@@ -1,4 +1,5 @@
 # host/: everything around the plugins and the SLAM core.
+#   json/     the header-only JSON writer shared by every room
 #   core/     plugin discovery and loading, mission files, the enhancement chain
 #   metrics/  no-reference image quality metrics
 #   dataset/  sequence readers (TUM, EuRoC, image folder, video)
@@ -6,7 +7,7 @@
 #   eval/     trajectory evaluation (ATE, RPE)
 #   pipeline/ the main loop of `aie run`
 #   cli/      the `aie` command and its subcommands
-foreach(d metrics core dataset sim eval pipeline cli)
+foreach(d json metrics core dataset sim eval pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/host/json.hpp"
 #include "aie/sim/renderer.hpp"
 #include "random.hpp"
 
@@ -52,15 +53,6 @@ camera::PinholeCamera make_camera(const SimulateOptions& o) {
   return cam;
 }
 
-std::string json_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out;
-}
-
 void write_water_json(std::ostream& j, const WaterParams& w) {
   j << "{\"absorption_bgr\": [" << w.absorption[0] << ", " << w.absorption[1] << ", " << w.absorption[2]
     << "], \"scattering\": " << w.scattering << ", \"forward_fraction\": " << w.forward_fraction
@@ -79,7 +71,7 @@ void write_common_json(std::ostream& j, const SimulateOptions& o, const camera::
     << "  \"scene\": {\"length\": " << s.length << ", \"width\": " << s.width << ", \"depth\": " << s.depth
     << ", \"height_cell\": " << s.height_cell << ", \"texel\": " << s.texel << ", \"wall_texel\": "
     << s.wall_texel << ", \"coral_colonies\": " << s.coral_colonies << ", \"coral_max_height\": "
-    << s.coral_max_height << ", \"texture\": \"" << json_escape(s.texture_image) << "\"},\n"
+    << s.coral_max_height << ", \"texture\": " << aie::host::json_escape(s.texture_image) << "},\n"
     << "  \"camera\": {\"width\": " << cam.width << ", \"height\": " << cam.height << ", \"fx\": " << cam.fx
     << ", \"fy\": " << cam.fy << ", \"cx\": " << cam.cx << ", \"cy\": " << cam.cy << ", \"k1\": " << cam.k1
     << ", \"k2\": " << cam.k2 << ", \"p1\": " << cam.p1 << ", \"p2\": " << cam.p2 << ", \"k3\": " << cam.k3
@@ -166,7 +158,7 @@ void simulate_sequence(const SimulateOptions& o, const Progress& progress) {
   meta << "{\n";
   write_common_json(meta, o, cam);
   const TrajectoryOptions& tr = o.trajectory;
-  meta << "  \"condition\": \"" << json_escape(o.condition) << "\",\n";
+  meta << "  \"condition\": " << aie::host::json_escape(o.condition) << ",\n";
   if (!dynamic) {
     meta << "  \"condition_strengths\": {\"darkness\": " << fixed.darkness << ", \"turbidity\": "
          << fixed.turbidity << ", \"greenness\": " << fixed.greenness << "},\n  \"water\": ";

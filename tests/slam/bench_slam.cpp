@@ -84,6 +84,14 @@ double peak_rss_mb() {
   return usage.ru_maxrss / 1024.0;
 }
 
+// Resident set size now (not the peak), from /proc/self/statm; 0 where unavailable.
+double current_rss_mb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  if (!(statm >> pages_total >> pages_resident)) return 0;
+  return pages_resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
 double path_length(const std::vector<StampedPose>& poses) {
   double d = 0;
   for (size_t i = 1; i < poses.size(); ++i) d += (poses[i].T_world_cam.translation() - poses[i - 1].T_world_cam.translation()).norm();
@@ -101,6 +109,7 @@ int main(int argc, char** argv) {
   aie::slam::Config defaults;
   int ba_window = defaults.local_ba_window, ba_iterations = defaults.local_ba_iterations;
   int busy_queue = defaults.busy_keyframe_queue;
+  int rss_every = 0;
   double kf_ratio = defaults.keyframe_tracked_ratio;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
@@ -117,6 +126,8 @@ int main(int argc, char** argv) {
       "keyframes queued while local mapping is busy (0: none, ORB-SLAM's monocular rule)")(
       "kf-ratio", po::value(&kf_ratio)->default_value(kf_ratio),
       "keyframe when fewer than this share of the reference keyframe's points are tracked")(
+      "rss-every", po::value(&rss_every)->default_value(0),
+      "print RSS, keyframes and map points every N frames (memory over long runs)")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
       "frames", po::value(&sim_frames)->default_value(600), "frames to simulate (20 fps)")(
       "condition", po::value(&condition)->default_value("normal"), "simulator water condition")(
@@ -188,6 +199,13 @@ int main(int argc, char** argv) {
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       per_frame_ms.push_back(ms);
       track_seconds += ms / 1000.0;
+      if (rss_every > 0 && (i + 1) % rss_every == 0) {
+        const auto st = slam.stats();
+        std::printf("rss frame %zu t %.1f s: rss %.1f MB peak %.1f MB keyframes %d (culled %d) map_points %d\n", i + 1,
+                    seq.timestamps[i] - seq.timestamps[0], current_rss_mb(), peak_rss_mb(), st.keyframes,
+                    st.keyframes_culled, st.map_points);
+        std::fflush(stdout);
+      }
       if (tty && (i % 10 == 0 || i + 1 == seq.timestamps.size())) {
         const double fps = (i + 1) / track_seconds;
         std::fprintf(stderr, "\rframe %zu/%zu  %.1f fps  state %s  inliers %d   ", i + 1, seq.timestamps.size(), fps,

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <functional>
 
 #include "aie/slam/optimize/bundle_adjustment.hpp"
@@ -120,6 +121,37 @@ TEST(LocalBundleAdjustment, RecoversPerturbedKeyframesAndPoints) {
   EXPECT_EQ(row.keyframes[15]->map_points[7], nullptr);
   EXPECT_EQ(row.keyframes[15]->map_points[8], nullptr);
   EXPECT_EQ(row.points[7]->observations.count(15), 0u);
+}
+
+TEST(LocalBundleAdjustment, AnAbortFlagStopsItAndALoweredOneChangesNothing) {
+  auto perturb = [](RowMap& row) {
+    std::mt19937 rng(3);
+    for (int k = 1; k < 12; ++k) row.keyframes[k]->T_cw = test::perturbed(row.keyframes[k]->T_cw, 0.03, 1.0, rng);
+  };
+  // Raised before the solve (a keyframe is already waiting): nothing moves.
+  RowMap raised = make_row_with_outliers();
+  perturb(raised);
+  const Eigen::Isometry3d before = raised.keyframes[5]->T_cw;
+  std::atomic<bool> flag{true};
+  BundleAdjuster cut;
+  cut.collect_local(raised.map, *raised.keyframes[15], 1);
+  EXPECT_FALSE(cut.solve(5, 10, &flag));
+  EXPECT_EQ(cut.apply(raised.map), 0);
+  EXPECT_TRUE(raised.keyframes[5]->T_cw.isApprox(before));
+  // Never raised: the same result as a solve without a flag.
+  RowMap plain = make_row_with_outliers(), flagged = make_row_with_outliers();
+  perturb(plain);
+  perturb(flagged);
+  BundleAdjuster a, b;
+  a.collect_local(plain.map, *plain.keyframes[15], 1);
+  b.collect_local(flagged.map, *flagged.keyframes[15], 1);
+  flag = false;
+  a.solve(5, 10);
+  EXPECT_TRUE(b.solve(5, 10, &flag));
+  a.apply(plain.map);
+  b.apply(flagged.map);
+  for (int k = 0; k < 16; ++k) EXPECT_TRUE(plain.keyframes[k]->T_cw.matrix() == flagged.keyframes[k]->T_cw.matrix()) << k;
+  EXPECT_GT(test::translation_error(plain.keyframes[5]->T_cw, before), 0.005);  // and it did move
 }
 
 TEST(GlobalBundleAdjustment, KeepsTheOriginFixed) {

@@ -30,35 +30,105 @@ Eigen::Isometry3d params_to_pose(const double* params) {
 
 namespace {
 
-// Residual of one observation, whitened by the keypoint level's sigma.
-struct ReprojectionCost {
-  ReprojectionCost(double u, double v, double fx, double fy, double cx, double cy, double sqrt_info)
-      : u(u), v(v), fx(fx), fy(fy), cx(cx), cy(cy), sqrt_info(sqrt_info) {}
-  template <typename T>
-  bool operator()(const T* pose, const T* point, T* residual) const {
-    T p[3];
-    ceres::AngleAxisRotatePoint(pose, point, p);
-    p[0] += pose[3];
-    p[1] += pose[4];
-    p[2] += pose[5];
-    if (p[2] < T(1e-6)) return false;  // behind the camera: reject the step
-    residual[0] = T(sqrt_info) * (T(fx) * p[0] / p[2] + T(cx) - T(u));
-    residual[1] = T(sqrt_info) * (T(fy) * p[1] / p[2] + T(cy) - T(v));
+// Poses are updated on the left, T <- exp(delta) T with delta = (rotation,
+// translation), and the cost functions below give their Jacobians with respect
+// to delta directly. Ceres only uses the product of the cost Jacobian and
+// PlusJacobian, so PlusJacobian is the identity here.
+class LeftPoseManifold : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 6; }
+  int TangentSize() const override { return 6; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    double R[9], dR[9];
+    ceres::AngleAxisToRotationMatrix(x, ceres::ColumnMajorAdapter3x3(R));
+    ceres::AngleAxisToRotationMatrix(delta, ceres::ColumnMajorAdapter3x3(dR));
+    const Eigen::Map<const Eigen::Matrix3d> Rm(R), dRm(dR);
+    const Eigen::Matrix3d Rn = dRm * Rm;
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(Rn.data()), x_plus_delta);
+    const Eigen::Vector3d t = dRm * Eigen::Vector3d(x[3], x[4], x[5]) + Eigen::Vector3d(delta[3], delta[4], delta[5]);
+    x_plus_delta[3] = t.x();
+    x_plus_delta[4] = t.y();
+    x_plus_delta[5] = t.z();
     return true;
   }
-  double u, v, fx, fy, cx, cy, sqrt_info;
+  bool PlusJacobian(const double*, double* jacobian) const override {
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(jacobian).setIdentity();
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    double Ry[9], Rx[9];
+    ceres::AngleAxisToRotationMatrix(y, ceres::ColumnMajorAdapter3x3(Ry));
+    ceres::AngleAxisToRotationMatrix(x, ceres::ColumnMajorAdapter3x3(Rx));
+    const Eigen::Matrix3d dR = Eigen::Map<const Eigen::Matrix3d>(Ry) * Eigen::Map<const Eigen::Matrix3d>(Rx).transpose();
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(dR.data()), y_minus_x);
+    const Eigen::Vector3d t = Eigen::Vector3d(y[3], y[4], y[5]) - dR * Eigen::Vector3d(x[3], x[4], x[5]);
+    y_minus_x[3] = t.x();
+    y_minus_x[4] = t.y();
+    y_minus_x[5] = t.z();
+    return true;
+  }
+  bool MinusJacobian(const double*, double* jacobian) const override {
+    Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(jacobian).setIdentity();
+    return true;
+  }
 };
 
-struct PoseOnlyCost {
-  PoseOnlyCost(const Eigen::Vector3d& X, double u, double v, double fx, double fy, double cx, double cy, double sqrt_info)
-      : X(X), inner(u, v, fx, fy, cx, cy, sqrt_info) {}
-  template <typename T>
-  bool operator()(const T* pose, T* residual) const {
-    const T point[3] = {T(X.x()), T(X.y()), T(X.z())};
-    return inner(pose, point, residual);
+// Reprojection residual (whitened by the level's sigma) and its Jacobians:
+// d/d(delta) of the pose on the left and d/dX of the point. Returns false for
+// a point behind the camera (Ceres then rejects the step).
+inline bool reprojection(const double* pose, const double* point, double u, double v, double fx, double fy, double cx,
+                         double cy, double sqrt_info, double* residual, double* J_pose, double* J_point) {
+  double R[9];
+  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R));
+  const Eigen::Map<const Eigen::Matrix3d> Rm(R);
+  const Eigen::Vector3d p = Rm * Eigen::Vector3d(point[0], point[1], point[2]) + Eigen::Vector3d(pose[3], pose[4], pose[5]);
+  if (p.z() < 1e-6) return false;
+  const double iz = 1.0 / p.z();
+  residual[0] = sqrt_info * (fx * p.x() * iz + cx - u);
+  residual[1] = sqrt_info * (fy * p.y() * iz + cy - v);
+  if (!J_pose && !J_point) return true;
+  Eigen::Matrix<double, 2, 3> Jp;
+  Jp << sqrt_info * fx * iz, 0, -sqrt_info * fx * p.x() * iz * iz, 0, sqrt_info * fy * iz, -sqrt_info * fy * p.y() * iz * iz;
+  if (J_pose) {
+    Eigen::Matrix3d skew;
+    skew << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+    Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> J(J_pose);
+    J.leftCols<3>() = -Jp * skew;
+    J.rightCols<3>() = Jp;
   }
-  Eigen::Vector3d X;
-  ReprojectionCost inner;
+  if (J_point) {
+    Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(J_point);
+    J = Jp * Rm;
+  }
+  return true;
+}
+
+class AnalyticReprojectionCost : public ceres::SizedCostFunction<2, 6, 3> {
+ public:
+  AnalyticReprojectionCost(double u, double v, double fx, double fy, double cx, double cy, double sqrt_info)
+      : u_(u), v_(v), fx_(fx), fy_(fy), cx_(cx), cy_(cy), sqrt_info_(sqrt_info) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    return reprojection(parameters[0], parameters[1], u_, v_, fx_, fy_, cx_, cy_, sqrt_info_, residuals,
+                        jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr);
+  }
+
+ private:
+  double u_, v_, fx_, fy_, cx_, cy_, sqrt_info_;
+};
+
+class AnalyticPoseOnlyCost : public ceres::SizedCostFunction<2, 6> {
+ public:
+  AnalyticPoseOnlyCost(const Eigen::Vector3d& X, double u, double v, double fx, double fy, double cx, double cy,
+                       double sqrt_info)
+      : X_(X), u_(u), v_(v), fx_(fx), fy_(fy), cx_(cx), cy_(cy), sqrt_info_(sqrt_info) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    return reprojection(parameters[0], X_.data(), u_, v_, fx_, fy_, cx_, cy_, sqrt_info_, residuals,
+                        jacobians ? jacobians[0] : nullptr, nullptr);
+  }
+
+ private:
+  Eigen::Vector3d X_;
+  double u_, v_, fx_, fy_, cx_, cy_, sqrt_info_;
 };
 
 double chi2_of(const double* pose, const double* point, double u, double v, double fx, double fy, double cx, double cy,
@@ -127,10 +197,12 @@ int optimize_pose(Frame& frame) {
   double pose[6];
   pose_to_params(frame.T_cw, pose);
   ceres::HuberLoss huber(std::sqrt(kChi2Mono));
+  LeftPoseManifold manifold;
   constexpr int kRounds = 4;
   for (int round = 0; round < kRounds; ++round) {
     ceres::Problem::Options problem_options;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
     int used = 0;
     for (const Obs& o : obs) {
@@ -140,12 +212,13 @@ int optimize_pose(Frame& frame) {
       chi2_of(pose, o.X.data(), f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy, cam.cx, cam.cy,
               level_info, &behind);
       if (behind) continue;
-      auto* cost = new ceres::AutoDiffCostFunction<PoseOnlyCost, 2, 6>(new PoseOnlyCost(
-          o.X, f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy, cam.cx, cam.cy, level_info));
+      auto* cost = new AnalyticPoseOnlyCost(o.X, f.undistorted[o.index].x(), f.undistorted[o.index].y(), cam.fx, cam.fy,
+                                            cam.cx, cam.cy, level_info);
       problem.AddResidualBlock(cost, round < kRounds - 1 ? &huber : nullptr, pose);
       ++used;
     }
     if (used < 3) break;
+    problem.SetManifold(pose, &manifold);
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options(10, ceres::DENSE_QR), &problem, &summary);
     // Re-classify every observation, so earlier outliers can come back.
@@ -249,6 +322,7 @@ void BundleAdjuster::collect_global(const Map& map) {
 bool BundleAdjuster::solve(int first_iterations, int second_iterations, const std::atomic<bool>* abort) {
   if (observations_.empty()) return true;
   AbortCallback callback(abort);
+  LeftPoseManifold manifold;
   ceres::HuberLoss huber(std::sqrt(kChi2Mono));
   auto classify = [&]() {
     for (Observation& o : observations_) {
@@ -261,6 +335,7 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
   auto run = [&](int iterations, bool robust, bool skip_outliers) {
     ceres::Problem::Options problem_options;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
     std::vector<bool> pose_used(poses_.size(), false);
     int residuals = 0;
@@ -269,15 +344,19 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
       bool behind = false;
       chi2_of(poses_[o.pose].params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info, &behind);
       if (behind) continue;  // Ceres needs a valid residual at the start
-      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3>(
-          new ReprojectionCost(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info));
+      auto* cost = new AnalyticReprojectionCost(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info);
       problem.AddResidualBlock(cost, robust ? &huber : nullptr, poses_[o.pose].params, points_[o.point].params);
       pose_used[o.pose] = true;
       ++residuals;
     }
     if (residuals == 0) return;
-    for (size_t i = 0; i < poses_.size(); ++i)
-      if (pose_used[i] && poses_[i].fixed) problem.SetParameterBlockConstant(poses_[i].params);
+    for (size_t i = 0; i < poses_.size(); ++i) {
+      if (!pose_used[i]) continue;
+      if (poses_[i].fixed)
+        problem.SetParameterBlockConstant(poses_[i].params);
+      else
+        problem.SetManifold(poses_[i].params, &manifold);
+    }
     ceres::Solver::Summary summary;
     // Few cameras: the reduced camera system is small and dense.
     const auto solver = poses_.size() <= 80 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;

@@ -104,7 +104,7 @@ TEST(Mission, MissingFileIsReportedWithItsPath) {
 }
 
 TEST(Mission, ShippedMissionsParseAndResolveByName) {
-  for (const char* name : {"default", "baseline", "clahe_only", "dcp_only"}) {
+  for (const char* name : {"default", "paper", "baseline", "clahe_only", "dcp_only"}) {
     SCOPED_TRACE(name);
     const std::string path = resolve_mission_path(name);
     EXPECT_NE(path.find(std::string("config/missions/") + name + ".pbtxt"), std::string::npos) << path;

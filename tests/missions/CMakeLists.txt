@@ -6,7 +6,7 @@ endif()
 
 # The CLI's view of the same: `aie config check` accepts every shipped mission
 # and names the line of a broken one.
-foreach(m default baseline clahe_only dcp_only)
+foreach(m default paper baseline clahe_only dcp_only)
   add_test(NAME missions.config_check.${m} COMMAND aie config check ${m})
   set_tests_properties(missions.config_check.${m} PROPERTIES LABELS unit)
 endforeach()

@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "aie/host/enhancement_chain.hpp"
+#include "aie/host/plugin_instance.hpp"
+#include "aie/sdk/params.hpp"
 
 using namespace aie::host;
 
@@ -33,7 +35,7 @@ cv::Mat scene(double gain, double veil) {
 
 TEST(ShippedMissions, AllValidateAgainstTheBuiltPlugins) {
   auto reg = builtins();
-  for (const char* name : {"default", "baseline", "clahe_only", "dcp_only"}) {
+  for (const char* name : {"default", "paper", "baseline", "clahe_only", "dcp_only"}) {
     SCOPED_TRACE(name);
     auto m = load_mission(name);
     EXPECT_NO_THROW(validate_mission(m, reg));
@@ -68,4 +70,33 @@ TEST(ShippedMissions, DefaultMissionAdaptsTheChainToTheWater) {
       {"normal", "none"}, {"lowlight", "clahe_sub"}, {"turbid", "dcp_uti>clahe_sub"}, {"lowlight_turbid", "dcp_uti>clahe_sub"}};
   ASSERT_TRUE(expected_chain.count(r.label)) << r.label;
   EXPECT_EQ(r.chain, expected_chain.at(r.label)) << r.plan.reason();
+}
+
+TEST(ShippedMissions, PaperMissionKeepsTheTurbidPlanToDcpUtiAlone) {
+  auto reg = builtins();
+  auto m = load_mission("paper");
+  ASSERT_TRUE(m.config.has_fusion());
+  const auto& fusion = m.config.fusion();
+  Fusion paper(reg.get(fusion.plugin()), aie::sdk::to_param_set(fusion.params()));
+  aie::v1::FrameAssessment a;
+  a.set_label("turbid");
+  a.mutable_metrics()->set_brightness(2.0);
+  a.mutable_metrics()->set_uism(1.0);
+  auto plan = paper.plan(a);
+  ASSERT_EQ(plan.stages_size(), 1) << plan.reason();
+  EXPECT_EQ(plan.stages(0).step().plugin(), "dcp_uti");
+  for (const auto& p : plan.stages(0).step().params()) {
+    if (p.name() == "denoise_sigma") {
+      EXPECT_EQ(p.number(), 0.0);
+    }
+  }
+  a.set_label("lowlight");
+  a.mutable_metrics()->set_brightness(0.3);
+  auto dark = paper.plan(a);
+  ASSERT_EQ(dark.stages_size(), 1);
+  for (const auto& p : dark.stages(0).step().params()) {
+    if (p.name() == "denoise_sigma") {
+      EXPECT_EQ(p.number(), 0.0);
+    }
+  }
 }

@@ -24,8 +24,10 @@ struct Config {
   int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure
   int max_frames_between_keyframes = 0;  // 0: use the camera fps
   // A keyframe is wanted when the frame tracks fewer than this share of the
-  // reference keyframe's points (seen by 3 keyframes or more); ORB-SLAM: 0.9.
-  double keyframe_tracked_ratio = 0.9;
+  // reference keyframe's points (seen by 3 keyframes or more). ORB-SLAM uses
+  // 0.9; 0.95 gives ~25% more keyframes and lower drift on the pool sequences
+  // (slam/README.md, "Measured").
+  double keyframe_tracked_ratio = 0.95;
   // Synchronous mode has no busy local mapping to pace keyframes; it counts as
   // busy for this many frames after each keyframe instead.
   int synchronous_busy_frames = 2;

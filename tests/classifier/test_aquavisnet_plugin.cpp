@@ -138,7 +138,10 @@ TEST(AquaVisNetShippedModel, IsFoundNextToThePluginAndLabelsKnownImages) {
   aie::sim::SimulateOptions o;
   o.out_dir = dir.string();
   o.seed = 7;
-  o.scale = 0.5;
+  // The camera's 640x480, which the shipped model is fine-tuned for (it is
+  // weaker on 320x240 frames, whose sensor noise survives the resize more:
+  // README).
+  o.scale = 1.0;
   aie::sim::simulate_classifier_set(o, 3);
   int correct = 0, total = 0;
   std::string wrong;

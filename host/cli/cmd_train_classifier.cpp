@@ -36,7 +36,7 @@ int run_train_classifier(int argc, char** argv) {
       "aie train-classifier --data DIR --out MODEL.onnx [options]\n"
       "Trains AquaVisNet (paper Table 1) on DIR/{normal,lowlight,turbid,lowlight_turbid}/\n"
       "and exports ONNX for the aquavisnet plugin. Options");
-  std::string data, out, init, report_path, curve_path, optimizer = "sgd", lr_schedule = "constant";
+  std::string data, out, init, val_data, report_path, curve_path, optimizer = "sgd", lr_schedule = "constant";
   double lr_min_fraction = 0.01;
   bool augment = false;
   int epochs = 10, batch = 32, threads = 2;
@@ -49,6 +49,8 @@ int run_train_classifier(int argc, char** argv) {
       ("data", po::value(&data), "folder of class subfolders (e.g. from aie simulate --classifier-set)")
       ("out", po::value(&out), "ONNX model to write")
       ("init", po::value(&init), "start from this ONNX model (fine-tuning on the current site's images)")
+      ("val-data", po::value(&val_data),
+       "validate on this folder of class subfolders (all of it) and train on all of --data")
       ("epochs", po::value(&epochs)->default_value(10), "epochs")
       ("batch", po::value(&batch)->default_value(32), "batch size")
       ("optimizer", po::value(&optimizer)->default_value("sgd"), "sgd (the paper's) or adam")
@@ -98,6 +100,7 @@ int run_train_classifier(int argc, char** argv) {
   o.data_dir = data;
   o.out_model = out;
   o.init_model = init;
+  o.val_dir = val_data;
   o.epochs = epochs;
   o.batch_size = batch;
   o.learning_rate = lr;

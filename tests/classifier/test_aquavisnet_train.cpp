@@ -100,6 +100,36 @@ TEST(AquaVisNetTraining, OneEpochLowersTheLossAndExportsWhatThePluginRuns) {
   fs::remove_all(data);
 }
 
+TEST(AquaVisNetTraining, ValDataIsValidatedWholeAndAllOfDataIsTrained) {
+  const fs::path data = make_dataset(6);
+  const fs::path val = data.string() + "_val";
+  fs::remove_all(val);
+  for (const auto& label : labels()) {
+    fs::create_directories(val / label);
+    for (int i = 0; i < 2; ++i) {
+      const std::string name = "s" + std::to_string(i) + ".png";
+      fs::rename(data / label / name, val / label / name);
+    }
+  }
+  TrainOptions o;
+  o.data_dir = data.string();
+  o.val_dir = val.string();
+  o.out_model = (val / "m.onnx").string();
+  o.epochs = 1;
+  o.batch_size = 4;
+  o.learning_rate = 0.005;
+  o.val_fraction = 0.3;  // not used with a validation folder
+  o.seed = 3;
+  const TrainReport r = train_classifier(o);
+  EXPECT_EQ(r.split.train.size(), 16u);
+  EXPECT_EQ(r.split.val.size(), 8u);
+  EXPECT_EQ(r.val_confusion.total(), 8);
+  for (const auto& v : r.split.val) EXPECT_EQ(fs::path(v.path).parent_path().parent_path(), val) << v.path;
+  for (const auto& t : r.split.train) EXPECT_EQ(fs::path(t.path).parent_path().parent_path(), data) << t.path;
+  fs::remove_all(val);
+  fs::remove_all(data);
+}
+
 TEST(AquaVisNetTraining, CosineScheduleFallsFromTheLearningRateToItsFloor) {
   TrainOptions o;
   o.learning_rate = 0.002;

@@ -70,6 +70,7 @@ void write_train_report_json(const TrainReport& r, const std::string& path) {
   f << "{\n  \"model\": " << json_string(op.out_model) << ",\n";
   f << "  \"data\": " << json_string(op.data_dir) << ",\n";
   f << "  \"init\": " << (op.init_model.empty() ? "null" : json_string(op.init_model)) << ",\n";
+  f << "  \"val_data\": " << (op.val_dir.empty() ? "null" : json_string(op.val_dir)) << ",\n";
   f << "  \"options\": {\"epochs\": " << op.epochs << ", \"batch_size\": " << op.batch_size
     << ", \"learning_rate\": " << json_number(op.learning_rate) << ", \"momentum\": " << json_number(op.momentum)
     << ", \"optimizer\": " << json_string(op.optimizer) << ", \"loss\": \"cross_entropy\", \"val_fraction\": " << json_number(op.val_fraction)

@@ -192,8 +192,15 @@ TrainReport train_classifier(const TrainOptions& options, const ProgressFn& on_s
   const auto t_start = clock::now();
   TrainReport report;
   report.options = options;
-  report.split = balanced_split(scan_labelled_folder(options.data_dir), options.val_fraction, options.seed,
-                                options.max_per_class);
+  if (options.val_dir.empty()) {
+    report.split = balanced_split(scan_labelled_folder(options.data_dir), options.val_fraction, options.seed,
+                                  options.max_per_class);
+  } else {
+    report.split = balanced_split(scan_labelled_folder(options.data_dir), 0.0, options.seed, options.max_per_class);
+    Split v = balanced_split(scan_labelled_folder(options.val_dir), 0.0, options.seed, 0);
+    report.split.val = std::move(v.train);
+    report.split.per_class_val = v.per_class_train;
+  }
   const Loaded train = load_images(report.split.train);
   const Loaded val = load_images(report.split.val);
 

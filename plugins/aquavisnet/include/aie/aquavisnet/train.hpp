@@ -17,6 +17,9 @@ struct TrainOptions {
   std::string data_dir;            // class subfolders
   std::string out_model;           // ONNX to write
   std::string init_model;          // optional ONNX to start from (fine-tuning)
+  // Optional folder of class subfolders to validate on (all of it, balanced):
+  // then all of data_dir is trained on and val_fraction is not used.
+  std::string val_dir;
   int epochs = 10;
   int batch_size = 32;
   double learning_rate = 0.001;

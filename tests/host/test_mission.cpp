@@ -90,6 +90,10 @@ TEST(Mission, StructuralMistakesAreRefused) {
   EXPECT_NE(error_of("slam {\n  features: 5\n}\n", &reg).find("m.pbtxt:2:3: slam.features = 5 is outside [100, 20000]"),
             std::string::npos)
       << error_of("slam {\n  features: 5\n}\n", &reg);
+  EXPECT_NE(error_of("slam {\n  features: 1000\n  init_feature_factor: 12\n}\n", &reg)
+                .find("m.pbtxt:3:3: slam.init_feature_factor = 12 is outside [1, 8]"),
+            std::string::npos)
+      << error_of("slam {\n  features: 1000\n  init_feature_factor: 12\n}\n", &reg);
   EXPECT_NE(error_of("camera: \"nowhere/camera.yaml\"\n", &reg).find("m.pbtxt:1:1: camera: file not found"),
             std::string::npos);
 }

@@ -87,6 +87,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.scale_factor() > 0) c.scale_factor = s.scale_factor();
   if (s.ini_fast_threshold()) c.ini_fast = s.ini_fast_threshold();
   if (s.min_fast_threshold()) c.min_fast = s.min_fast_threshold();
+  if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;

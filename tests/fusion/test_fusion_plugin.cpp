@@ -27,6 +27,22 @@ double param(const aie::v1::Step& s, const std::string& name) {
   return 0;
 }
 
+// A one-parameter set for creating the plugin with a non-default setting.
+aie::v1::ParamSet setting(const std::string& name, bool flag) {
+  aie::v1::ParamSet ps;
+  auto* p = ps.add_params();
+  p->set_name(name);
+  p->set_flag(flag);
+  return ps;
+}
+aie::v1::ParamSet setting(const std::string& name, const char* text) {
+  aie::v1::ParamSet ps;
+  auto* p = ps.add_params();
+  p->set_name(name);
+  p->set_text(text);
+  return ps;
+}
+
 // The plan's overrides must be accepted by the enhancer it names.
 void expect_valid(const PluginRegistry& reg, const aie::v1::Step& s) {
   auto lib = reg.get(s.plugin(), AIE_KIND_ENHANCER, "enhancer");
@@ -103,11 +119,7 @@ TEST(FusionPlugin, TurbidFramesAreEqualisedAfterDehazingUnlessAskedForThePapersP
   EXPECT_DOUBLE_EQ(param(eq, "denoise_sigma"), 1.0);
   EXPECT_NE(plan.reason().find("equalise"), std::string::npos) << plan.reason();
 
-  aie::v1::ParamSet ps;
-  auto* p = ps.add_params();
-  p->set_name("equalise_after_dehaze");
-  p->set_flag(false);
-  Fusion paper(reg.get("fusion"), ps);
+  Fusion paper(reg.get("fusion"), setting("equalise_after_dehaze", false));
   auto only = paper.plan(frame("turbid", 2.0, 2.0));
   ASSERT_EQ(only.stages_size(), 1);
   EXPECT_EQ(only.stages(0).step().plugin(), "dcp_uti");
@@ -121,11 +133,7 @@ TEST(FusionPlugin, LowlightTurbidIsSerialByDefaultAndParallelOnRequest) {
   EXPECT_EQ(plan.stages(0).step().plugin(), "dcp_uti");
   EXPECT_EQ(plan.stages(1).step().plugin(), "clahe_sub");
 
-  aie::v1::ParamSet ps;
-  auto* p = ps.add_params();
-  p->set_name("combined");
-  p->set_text("parallel");
-  Fusion parallel(reg.get("fusion"), ps);
+  Fusion parallel(reg.get("fusion"), setting("combined", "parallel"));
   auto pp = parallel.plan(frame("lowlight_turbid", 0.3, 1.0));
   ASSERT_EQ(pp.stages_size(), 1);
   ASSERT_TRUE(pp.stages(0).has_parallel());

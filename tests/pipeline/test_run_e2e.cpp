@@ -100,6 +100,31 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   EXPECT_NE(slurp(out / "map.ply").find("element vertex " + std::to_string(s.map_points) + "\n"), std::string::npos);
 }
 
+// The features column of frames.csv for the first frame (before initialisation).
+int first_frame_features(const fs::path& out_dir) {
+  std::ifstream csv((out_dir / "frames.csv").string());
+  std::string header, row, cell;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  std::stringstream cells(row);
+  for (int column = 0; column <= 6; ++column) std::getline(cells, cell, ',');  // index,...,slam_ms,features
+  return std::stoi(cell);
+}
+
+TEST(RunE2E, TheMissionsInitFeatureFactorReachesTheInitialiser) {
+  const fs::path mission = work_dir() / "init_factor.pbtxt";
+  std::ofstream(mission.string()) << "name: \"init_factor\"\nslam { features: 500 init_feature_factor: 1 }\n"
+                                  << "outputs { frames_csv: true }\n";
+  auto one = options(normal_sequence(), "factor1", mission.string());
+  one.max_frames = 2;
+  aie::pipeline::run(one);
+  auto three = options(normal_sequence(), "factor3_default");
+  three.max_frames = 2;
+  aie::pipeline::run(three);  // baseline: 1000 features, the default factor 3
+  EXPECT_LE(first_frame_features(one.out_dir), 500);
+  EXPECT_GT(first_frame_features(three.out_dir), 2000);
+}
+
 TEST(RunE2E, DeterministicModeGivesTheSameTrajectoryTwice) {
   auto a = options(normal_sequence(), "det_a");
   auto b = options(normal_sequence(), "det_b");

@@ -26,6 +26,19 @@ void add_integer(aie::v1::Step& s, const std::string& name, int64_t v) {
   p->set_integer(v);
 }
 
+// A SUB-CLAHE step: the same clip factor on all three channels, a square grid
+// and a Gaussian pre-smoothing.
+aie::v1::Step equaliser_step(const StrategyConfig& c, double beta, int grid, double sigma, std::ostringstream& why) {
+  aie::v1::Step s;
+  s.set_plugin(c.lowlight_enhancer);
+  for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, beta);
+  add_integer(s, "grid_cols", grid);
+  add_integer(s, "grid_rows", grid);
+  add_number(s, "denoise_sigma", sigma);
+  why << "beta " << beta << ", grid " << grid << "x" << grid << ", denoise " << sigma;
+  return s;
+}
+
 // Darker frames get a higher clip threshold on all three channels and a
 // finer grid (more local contrast); brighter ones the opposite, to keep
 // noise down (section 4.4).
@@ -33,16 +46,9 @@ aie::v1::Step lowlight_step(const StrategyConfig& c, double brightness, std::ost
   const double lit = ramp(brightness, c.brightness_dark, c.brightness_bright);  // 0 dark .. 1 bright
   const double beta = c.beta_max - lit * (c.beta_max - c.beta_min);
   const int grid = static_cast<int>(std::lround(c.grid_max - lit * (c.grid_max - c.grid_min)));
-  aie::v1::Step s;
-  s.set_plugin(c.lowlight_enhancer);
-  for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, beta);
-  add_integer(s, "grid_cols", grid);
-  add_integer(s, "grid_rows", grid);
   const double sigma = c.denoise_max - lit * (c.denoise_max - c.denoise_min);
-  add_number(s, "denoise_sigma", sigma);
-  why << "brightness " << brightness << " -> beta " << beta << ", grid " << grid << "x" << grid << ", denoise "
-      << sigma;
-  return s;
+  why << "brightness " << brightness << " -> ";
+  return equaliser_step(c, beta, grid, sigma, why);
 }
 
 // Blurrier frames (low UISM) get more haze removed and more detail gain;
@@ -64,14 +70,8 @@ aie::v1::Step turbid_step(const StrategyConfig& c, double uism, std::ostringstre
 // The contrast left low by dehazing, equalised gently (fixed, mild settings:
 // the frame is not dark, so the low-light ramp does not apply).
 aie::v1::Step after_dehaze_step(const StrategyConfig& c, std::ostringstream& why) {
-  aie::v1::Step s;
-  s.set_plugin(c.lowlight_enhancer);
-  for (const char* ch : {"beta_b", "beta_g", "beta_r"}) add_number(s, ch, c.after_dehaze_beta);
-  add_integer(s, "grid_cols", 8);
-  add_integer(s, "grid_rows", 8);
-  add_number(s, "denoise_sigma", c.after_dehaze_denoise);
-  why << "equalise: beta " << c.after_dehaze_beta << ", grid 8x8, denoise " << c.after_dehaze_denoise;
-  return s;
+  why << "equalise: ";
+  return equaliser_step(c, c.after_dehaze_beta, 8, c.after_dehaze_denoise, why);
 }
 
 }  // namespace

@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   po::options_description desc("bench_slam options");
   int synthetic = 0;
   std::string tum, camera_file;
-  bool deterministic = false, quiet = false;
+  bool deterministic = false, quiet = false, no_wait = false;
   int features = 1000;
   aie::slam::Config defaults;
   int ba_window = defaults.local_ba_window, ba_iterations = defaults.local_ba_iterations;
@@ -119,6 +119,7 @@ int main(int argc, char** argv) {
       "camera", po::value(&camera_file), "ORB-SLAM3 camera YAML (default: DIR/camera.yaml)")(
       "features", po::value(&features)->default_value(1000), "ORB features per frame")(
       "deterministic", po::bool_switch(&deterministic), "synchronous local mapping, fixed seed")(
+      "no-wait", po::bool_switch(&no_wait), "tracking never waits for a busy local mapping (live-camera rules)")(
       "quiet", po::bool_switch(&quiet), "no progress line")(
       "ba-window", po::value(&ba_window)->default_value(ba_window), "local BA: covisible keyframes optimised")(
       "ba-iterations", po::value(&ba_iterations)->default_value(ba_iterations), "local BA: iterations of the second pass")(
@@ -183,6 +184,7 @@ int main(int argc, char** argv) {
     config.local_ba_window = ba_window;
     config.local_ba_iterations = ba_iterations;
     config.busy_keyframe_queue = busy_queue;
+    config.wait_for_local_mapping = !no_wait;
     config.keyframe_tracked_ratio = kf_ratio;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;

@@ -2,7 +2,12 @@
 // determinism, the threaded mode and a sequence that never initialises.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <functional>
 #include <map>
+#include <mutex>
+#include <string>
 
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
@@ -33,10 +38,15 @@ struct RunResult {
   Stats stats;
 };
 
-RunResult run(const Config& config, int frames) {
+RunResult run(const Config& config, int frames, const std::function<void()>& after_frame = {},
+              const std::function<void()>& before_shutdown = {}) {
   System slam(test::test_camera(), config);
   const Sequence& seq = sequence();
-  for (int i = 0; i < frames; ++i) slam.track(seq.images[i], seq.truth[i].timestamp);
+  for (int i = 0; i < frames; ++i) {
+    slam.track(seq.images[i], seq.truth[i].timestamp);
+    if (after_frame) after_frame();
+  }
+  if (before_shutdown) before_shutdown();
   slam.shutdown();
   return {slam.trajectory(), slam.stats()};
 }
@@ -78,13 +88,82 @@ TEST(SystemEndToEnd, DeterministicModeGivesTheSameTrajectoryTwice) {
   EXPECT_EQ(a.stats.keyframes, b.stats.keyframes);
 }
 
+std::string summary(const Stats& s) {
+  return "maps " + std::to_string(s.maps) + ", keyframes " + std::to_string(s.keyframes) + ", points " +
+         std::to_string(s.map_points) + ", tracked " + std::to_string(s.frames_tracked) + ", local BAs cut short " +
+         std::to_string(s.local_ba_aborted);
+}
+
 TEST(SystemEndToEnd, ThreadedLocalMappingTracksToo) {
   Config config;
   config.threaded = true;
   const RunResult r = run(config, kFrames);
-  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.9 * kFrames));
+  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.9 * kFrames)) << summary(r.stats);
   int matched = 0;
-  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth));
+  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth))
+      << summary(r.stats);
+}
+
+// A local mapping that falls behind (a loaded machine, or data that comes
+// faster than a camera): before each keyframe it waits until tracking has done
+// `lag` more frames. Counted in frames, not time, so that it lags as much under
+// a sanitizer as on a fast machine. Tracking that waits for local mapping stops
+// counting, so the wait also ends after `timeout`.
+constexpr int kLag = 16;  // frames tracked before the lagging local mapping takes each keyframe
+
+struct LaggingLocalMapping {
+  std::mutex mutex;
+  std::condition_variable cv;
+  int frames = 0;
+  bool done = false;
+
+  Config config(int lag, std::chrono::milliseconds timeout) {
+    Config c;
+    c.threaded = true;
+    c.before_keyframe_job = [this, lag, timeout] {
+      std::unique_lock<std::mutex> lock(mutex);
+      const int target = frames + lag;
+      cv.wait_for(lock, timeout, [&] { return done || frames >= target; });
+    };
+    return c;
+  }
+  RunResult track_all(const Config& c) {
+    return run(c, kFrames, [this] { step(false); }, [this] { step(true); });
+  }
+  void step(bool finished) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++frames;
+      done = done || finished;
+    }
+    cv.notify_all();
+  }
+};
+
+// Tracking waits for the lagging local mapping and keeps one accurate map;
+// no local BA is cut short.
+TEST(SystemEndToEnd, TrackingWaitsForALaggingLocalMapping) {
+  LaggingLocalMapping lagging;
+  const RunResult r = lagging.track_all(lagging.config(kLag, std::chrono::milliseconds(100)));
+  EXPECT_EQ(r.stats.maps, 1) << summary(r.stats);
+  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.95 * kFrames)) << summary(r.stats);
+  EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r.stats);
+  int matched = 0;
+  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth))
+      << summary(r.stats);
+}
+
+// The live-camera rules (never wait) on the same lagging local mapping: the
+// failure that waiting prevents (measured: the track lost, 4 maps, ATE 0.47 m),
+// so that the test above can tell the two apart.
+TEST(SystemEndToEnd, WithoutWaitingALaggingLocalMappingCostsTheTrack) {
+  LaggingLocalMapping lagging;
+  Config config = lagging.config(kLag, std::chrono::hours(1));
+  config.wait_for_local_mapping = false;
+  const RunResult r = lagging.track_all(config);
+  int matched = 0;
+  const double ate = test::ate_rms_sim3(r.trajectory, sequence().truth, &matched);
+  EXPECT_TRUE(r.stats.maps > 1 || ate > 0.01 * path_length(sequence().truth)) << summary(r.stats) << ", ATE " << ate;
 }
 
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {

@@ -43,6 +43,10 @@ LocalMapping::~LocalMapping() { stop(); }
 
 void LocalMapping::start_thread() {
   if (!threaded_ || thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    thread_running_ = true;
+  }
   thread_ = std::thread([this] { run(); });
 }
 
@@ -50,8 +54,8 @@ void LocalMapping::insert(const std::shared_ptr<Map>& map, const std::shared_ptr
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     queue_.push_back({map, keyframe});
+    abort_ba_ = true;  // under the lock, so that the job's own pop() cannot clear it afterwards
   }
-  abort_ba_ = true;
   queue_cv_.notify_one();
 }
 
@@ -65,35 +69,54 @@ size_t LocalMapping::queued() const {
   return queue_.size();
 }
 
-void LocalMapping::process_pending() {
-  for (;;) {
-    Job job;
-    {
-      std::lock_guard<std::mutex> lock(queue_mutex_);
-      if (queue_.empty()) return;
-      job = queue_.front();
-      queue_.pop_front();
-      busy_ = true;
-    }
-    process(job);
+void LocalMapping::wait_until_idle() {
+  if (!threaded_) return;
+  std::unique_lock<std::mutex> lock(queue_mutex_);
+  idle_cv_.wait(lock, [this] { return (queue_.empty() && !busy_.load()) || !thread_running_; });
+}
+
+bool LocalMapping::pop(Job& job, bool wait) {
+  std::unique_lock<std::mutex> lock(queue_mutex_);
+  if (wait) queue_cv_.wait(lock, [this] { return !queue_.empty() || stop_requested_; });
+  if (queue_.empty()) return false;  // nothing queued (waiting: stop requested and everything done)
+  job = queue_.front();
+  queue_.pop_front();
+  busy_ = true;
+  // An interrupt that came before this job was taken was meant for the previous
+  // one; one that comes while it runs (tracking wants a keyframe) must reach its BA.
+  abort_ba_ = false;
+  return true;
+}
+
+void LocalMapping::finish_job() {
+  bool now_idle;
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
     busy_ = false;
+    now_idle = queue_.empty();
+  }
+  if (now_idle) idle_cv_.notify_all();
+}
+
+void LocalMapping::process_pending() {
+  Job job;
+  while (pop(job, false)) {
+    process(job);
+    finish_job();
   }
 }
 
 void LocalMapping::run() {
-  for (;;) {
-    Job job;
-    {
-      std::unique_lock<std::mutex> lock(queue_mutex_);
-      queue_cv_.wait(lock, [this] { return !queue_.empty() || stop_requested_; });
-      if (queue_.empty()) return;  // stop requested and everything done
-      job = queue_.front();
-      queue_.pop_front();
-      busy_ = true;
-    }
+  Job job;
+  while (pop(job, true)) {
     process(job);
-    busy_ = false;
+    finish_job();
   }
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    thread_running_ = false;
+  }
+  idle_cv_.notify_all();
 }
 
 void LocalMapping::stop() {
@@ -107,6 +130,7 @@ void LocalMapping::stop() {
 }
 
 void LocalMapping::process(const Job& job) {
+  if (config_.before_keyframe_job) config_.before_keyframe_job();
   Map& map = *job.map;
   KeyFrame& kf = *job.keyframe;
   {
@@ -128,7 +152,6 @@ void LocalMapping::process(const Job& job) {
     std::lock_guard<std::mutex> lock(map.mutex);
     if (!kf.bad) fuse_with_neighbours(map, kf);
   }
-  abort_ba_ = false;
   if (!(threaded_ && queued() > 0)) {
     {
       ScopedStep step(times_, "lm_local_ba");

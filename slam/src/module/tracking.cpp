@@ -114,7 +114,14 @@ TrackResult Tracking::track(Frame frame) {
       result.has_pose = true;
       result.T_world_cam = frame.T_cw.inverse();
       result.inliers = inliers;
-      if (need_new_keyframe(frame, inliers)) {
+      const KeyframeDecision decision = decide_keyframe(frame, inliers);
+      if (decision == KeyframeDecision::InsertAfterMapping) {
+        ScopedStep step(times_, "track_wait_for_mapping");
+        lock.unlock();
+        local_mapping_.wait_until_idle();
+        lock.lock();
+      }
+      if (decision != KeyframeDecision::None) {
         create_keyframe(frame);
         result.new_keyframe = true;
       }
@@ -409,24 +416,33 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
   return inliers >= config_.min_tracked_inliers;
 }
 
-bool Tracking::need_new_keyframe(const Frame& frame, int inliers) const {
+Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) const {
   const std::shared_ptr<Map> map = atlas_.active_map();
   const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
   const int reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
   const bool idle = config_.threaded ? local_mapping_.idle()
-                                     : frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.synchronous_busy_frames);
+                                     : frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.busy_frames_after_keyframe);
   const bool waited_max = frame.id >= last_keyframe_frame_id_ + max_frames_between_keyframes_;
-  const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
   const bool few_tracked = inliers < config_.keyframe_tracked_ratio * reference_matches && inliers > 15;
   if (std::getenv("AIE_SLAM_DEBUG"))
     std::fprintf(stderr, "kfdec frame %llu inliers %d ref %d idle %d waited %d queued %zu\n", (unsigned long long)frame.id,
                  inliers, reference_matches, idle, waited_max, local_mapping_.queued());
-  if (!((waited_max || can_insert) && few_tracked)) return false;
-  if (idle || !config_.threaded) return true;
-  // Local mapping is busy (ORB-SLAM's monocular rule): cut its local BA short
-  // so that it takes the keyframe of one of the next frames.
+  if (!few_tracked) return KeyframeDecision::None;
+  // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
+  const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
+  if (!config_.threaded || idle) return waited_max || can_insert ? KeyframeDecision::Insert : KeyframeDecision::None;
+  // Local mapping is busy. Recorded data: soon wait for it, without cutting its
+  // BA short (BAs cut short, one after another, let the scale drift).
+  if (config_.wait_for_local_mapping)
+    return frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.busy_frames_after_keyframe)
+               ? KeyframeDecision::InsertAfterMapping
+               : KeyframeDecision::None;
+  // A live camera (ORB-SLAM's monocular rule): once a keyframe is overdue, cut
+  // the local BA short so that local mapping takes one of the next frames.
+  if (!waited_max) return KeyframeDecision::None;
   local_mapping_.interrupt_ba();
-  return local_mapping_.queued() < static_cast<size_t>(config_.busy_keyframe_queue);
+  return local_mapping_.queued() < static_cast<size_t>(config_.busy_keyframe_queue) ? KeyframeDecision::Insert
+                                                                                    : KeyframeDecision::None;
 }
 
 void Tracking::create_keyframe(Frame& frame) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 
 namespace aie::slam {
 
@@ -28,19 +29,32 @@ struct Config {
   // 0.9; 0.95 gives ~25% more keyframes and lower drift on the pool sequences
   // (slam/README.md, "Measured").
   double keyframe_tracked_ratio = 0.95;
-  // Synchronous mode has no busy local mapping to pace keyframes; it counts as
-  // busy for this many frames after each keyframe instead.
-  int synchronous_busy_frames = 2;
+  // Local mapping counts as busy for this many frames after each keyframe: the
+  // synchronous mode (nothing busy to pace keyframes) then counts it idle; the
+  // threaded mode with wait_for_local_mapping waits for it from then on.
+  int busy_frames_after_keyframe = 2;
   // While local mapping is busy a keyframe is queued only when fewer than this
   // many are waiting (0: never, ORB-SLAM's monocular rule; tracking then just
   // cuts the running local BA short and inserts on a later frame).
   int busy_keyframe_queue = 0;
+  // Recorded data comes faster than a camera, so tracking can outrun local
+  // mapping: it then inserts keyframes late and cuts every local BA short, and
+  // the map's scale drifts (the rendered room lost 4x in 6 s) or tracking is
+  // lost. With this set, a keyframe wanted while local mapping is busy
+  // busy_frames_after_keyframe frames after the last one waits for it to finish,
+  // BA included: the threaded mode paces keyframes as the synchronous one does,
+  // whatever the machine's speed. false: ORB-SLAM's rules for a live camera that
+  // must never stall (skip while busy; cut the BA short once one is overdue).
+  bool wait_for_local_mapping = true;
   // Local mapping
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed
   uint64_t seed = 0;
   int local_ba_iterations = 10;  // second pass, after 5 robust iterations (as ORB-SLAM)
   int local_ba_window = 20;      // covisible keyframes optimised with the new one
+  // Called by local mapping before each keyframe it takes; tests use it to
+  // stand for a slow or loaded machine.
+  std::function<void()> before_keyframe_job;
 };
 
 }  // namespace aie::slam

@@ -40,6 +40,9 @@ class LocalMapping {
   // True when nothing is queued or being processed.
   bool idle() const;
   size_t queued() const;
+  // Blocks until idle() (returns at once in synchronous mode). The caller must
+  // not hold the map mutex: local mapping needs it to finish.
+  void wait_until_idle();
   // Threaded mode: cuts the running local BA short (tracking wants to insert a
   // keyframe). Inserting a keyframe does the same.
   void interrupt_ba() { abort_ba_ = true; }
@@ -55,6 +58,8 @@ class LocalMapping {
     std::shared_ptr<KeyFrame> keyframe;
   };
   void run();
+  bool pop(Job& job, bool wait);  // takes the next job; false: none (and, waiting, stop requested)
+  void finish_job();              // clears busy_, wakes wait_until_idle()
   void process(const Job& job);
   void cull_recent_points(Map& map, const KeyFrame& keyframe);
   void create_new_points(Map& map, KeyFrame& keyframe);
@@ -68,8 +73,10 @@ class LocalMapping {
   bool threaded_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
+  std::condition_variable idle_cv_;  // signalled when a job ends with the queue empty
   std::deque<Job> queue_;
   bool stop_requested_ = false;
+  bool thread_running_ = false;  // under queue_mutex_; wait_until_idle() must not outlive the thread
   std::atomic<bool> busy_{false};
   std::atomic<bool> abort_ba_{false};
   std::atomic<int> ba_aborted_{0};

@@ -43,7 +43,8 @@ class Tracking {
   bool track_reference_keyframe(Frame& frame);
   bool track_local_map(Frame& frame, int& inliers);
   void update_local_map(Frame& frame);
-  bool need_new_keyframe(const Frame& frame, int inliers) const;
+  enum class KeyframeDecision { None, Insert, InsertAfterMapping };
+  KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);
   void discard_outliers(Frame& frame);
   void start_new_map();

@@ -125,6 +125,26 @@ TEST(RunE2E, TheMissionsInitFeatureFactorReachesTheInitialiser) {
   EXPECT_GT(first_frame_features(three.out_dir), 2000);
 }
 
+// Threaded runs on recorded data wait for local mapping; a mission for a live
+// camera must not (metrics.json says which pacing ran and where the time went).
+TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {
+  const fs::path mission = work_dir() / "live.pbtxt";
+  std::ofstream(mission.string()) << "name: \"live\"\nslam { live_camera: true }\n";
+  auto live = options(normal_sequence(), "live", mission.string());
+  auto recorded = options(normal_sequence(), "recorded");
+  live.deterministic = recorded.deterministic = false;
+  live.max_frames = recorded.max_frames = 40;
+  aie::pipeline::run(live);
+  aie::pipeline::run(recorded);
+  const std::string live_metrics = slurp(fs::path(live.out_dir) / "metrics.json");
+  const std::string recorded_metrics = slurp(fs::path(recorded.out_dir) / "metrics.json");
+  EXPECT_NE(live_metrics.find("\"waits_for_local_mapping\":false"), std::string::npos) << live_metrics;
+  EXPECT_EQ(live_metrics.find("\"track_wait_for_mapping\""), std::string::npos) << live_metrics;
+  EXPECT_NE(live_metrics.find("\"slam_step_ms\":{"), std::string::npos) << live_metrics;
+  EXPECT_NE(live_metrics.find("\"extract_orb\":"), std::string::npos) << live_metrics;
+  EXPECT_NE(recorded_metrics.find("\"waits_for_local_mapping\":true"), std::string::npos) << recorded_metrics;
+}
+
 TEST(RunE2E, DeterministicModeGivesTheSameTrajectoryTwice) {
   auto a = options(normal_sequence(), "det_a");
   auto b = options(normal_sequence(), "det_b");

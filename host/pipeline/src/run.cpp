@@ -91,6 +91,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;
+  c.wait_for_local_mapping = !s.live_camera();
   return c;
 }
 
@@ -227,7 +228,14 @@ RunSummary run(const RunOptions& o) {
       .add("wall_s", wall_s)
       .add("peak_rss_mb", sum.peak_rss_mb)
       .add("deterministic", cfg.deterministic)
-      .add("threaded_mapping", cfg.threaded);
+      .add("threaded_mapping", cfg.threaded)
+      .add("waits_for_local_mapping", cfg.threaded && cfg.wait_for_local_mapping)
+      .add("local_ba_cut_short", stats.local_ba_aborted);
+  // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
+  // tracking waiting for local mapping).
+  JsonObject steps;
+  for (const auto& [step, total] : stats.step_times_ms) steps.add(step, total.first);
+  m.add("slam_step_ms", steps);
   JsonObject failures;
   for (const auto& [reason, count] : stats.init_failures) failures.add(reason, count);
   m.add("init_failures", failures);

@@ -50,10 +50,10 @@ void LocalMapping::start_thread() {
   thread_ = std::thread([this] { run(); });
 }
 
-void LocalMapping::insert(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe) {
+void LocalMapping::insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes) {
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
-    queue_.push_back({map, keyframe});
+    for (const auto& keyframe : keyframes) queue_.push_back({map, keyframe});
     abort_ba_ = true;  // under the lock, so that the job's own pop() cannot clear it afterwards
   }
   queue_cv_.notify_one();

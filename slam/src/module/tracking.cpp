@@ -295,8 +295,7 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   last_frame_tracked_ = true;
   has_velocity_ = false;
   lock.unlock();
-  local_mapping_.insert(map, kf1);
-  local_mapping_.insert(map, kf2);
+  local_mapping_.insert(map, {kf1, kf2});
   return true;
 }
 
@@ -464,7 +463,7 @@ void Tracking::create_keyframe(Frame& frame) {
   kf->update_connections();
   reference_keyframe_ = kf;
   last_keyframe_frame_id_ = frame.id;
-  local_mapping_.insert(map, kf);
+  local_mapping_.insert(map, {kf});
 }
 
 }  // namespace aie::slam

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <initializer_list>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -33,8 +34,10 @@ class LocalMapping {
   ~LocalMapping();  // stop()
 
   void start_thread();  // no-op in synchronous mode
-  // Queues a keyframe (already in `map`, observations registered).
-  void insert(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe);
+  // Queues keyframes (already in `map`, observations registered), in order and
+  // at once: the initial pair must not have the first one's BA cut short by
+  // the second's arrival.
+  void insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes);
   // Synchronous mode: processes everything queued, in order.
   void process_pending();
   // True when nothing is queued or being processed.

@@ -58,6 +58,9 @@ int run_run(int argc, char** argv) {
         std::cout << "never initialised: see init_failures in " << o.out_dir << "/metrics.json\n";
       std::cout << "keyframes " << s.keyframes << ", map points " << s.map_points << ", maps " << s.maps << "\n";
       std::cout << std::setprecision(1) << "fps " << s.fps << ", peak RSS " << s.peak_rss_mb << " MiB\n";
+      if (s.waits_for_local_mapping)
+        std::cout << "tracking waited " << s.mapping_wait_s << " s for local mapping (recorded data; "
+                  << "slam { live_camera: true } never waits)\n";
       if (!s.labels.empty()) {
         std::cout << "labels:";
         for (const auto& [l, c] : s.labels) std::cout << ' ' << l << ' ' << c;

@@ -134,8 +134,11 @@ TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {
   auto recorded = options(normal_sequence(), "recorded");
   live.deterministic = recorded.deterministic = false;
   live.max_frames = recorded.max_frames = 40;
-  aie::pipeline::run(live);
-  aie::pipeline::run(recorded);
+  const auto live_summary = aie::pipeline::run(live);
+  const auto recorded_summary = aie::pipeline::run(recorded);
+  EXPECT_FALSE(live_summary.waits_for_local_mapping);
+  EXPECT_EQ(live_summary.mapping_wait_s, 0.0);
+  EXPECT_TRUE(recorded_summary.waits_for_local_mapping);
   const std::string live_metrics = slurp(fs::path(live.out_dir) / "metrics.json");
   const std::string recorded_metrics = slurp(fs::path(recorded.out_dir) / "metrics.json");
   EXPECT_NE(live_metrics.find("\"waits_for_local_mapping\":false"), std::string::npos) << live_metrics;

@@ -207,6 +207,9 @@ RunSummary run(const RunOptions& o) {
   sum.maps = stats.maps;
   sum.fps = n / std::max(wall_s, 1e-9);
   sum.peak_rss_mb = peak_rss_mb();
+  sum.waits_for_local_mapping = cfg.threaded && cfg.wait_for_local_mapping;
+  if (auto it = stats.step_times_ms.find("track_wait_for_mapping"); it != stats.step_times_ms.end())
+    sum.mapping_wait_s = it->second.first / 1000.0;
 
   JsonObject m;
   m.add("mission", mission.config.name())
@@ -229,7 +232,7 @@ RunSummary run(const RunOptions& o) {
       .add("peak_rss_mb", sum.peak_rss_mb)
       .add("deterministic", cfg.deterministic)
       .add("threaded_mapping", cfg.threaded)
-      .add("waits_for_local_mapping", cfg.threaded && cfg.wait_for_local_mapping)
+      .add("waits_for_local_mapping", sum.waits_for_local_mapping)
       .add("local_ba_cut_short", stats.local_ba_aborted);
   // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
   // tracking waiting for local mapping).

@@ -36,6 +36,10 @@ struct RunSummary {
   int frames_total = 0, frames_tracked = 0, frames_skipped = 0, enhancement_failures = 0;
   double init_time_s = -1, tracking_duration_s = 0, fps = 0, peak_rss_mb = 0;
   int keyframes = 0, map_points = 0, maps = 0;
+  // Threaded runs on recorded data: tracking waits for local mapping rather
+  // than run ahead of it; the wall time it spent waiting.
+  bool waits_for_local_mapping = false;
+  double mapping_wait_s = 0;
   bool has_ate = false;
   aie::eval::EvalResult ate;  // of the largest map, when the dataset has ground truth
   double distance_travelled_m = 0;  // along the ground truth

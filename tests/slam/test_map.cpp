@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <functional>
+#include <thread>
 
+#include "aie/slam/data/map.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/timing.hpp"
 #include "map_fixture.hpp"
 
 namespace aie::slam {
@@ -181,6 +185,36 @@ TEST(KeyframeCulling, FewObserverPointsKeepAKeyframe) {
   // Half of keyframe 1's points are seen by only one other keyframe.
   SmallMap m(5, 60, [](int i) { return i < 30 ? std::vector<int>{0, 1, 2, 3, 4} : std::vector<int>{0, 1}; });
   EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[1]));
+}
+
+// Tracking waits for local mapping (recorded data) through wait_until_idle():
+// it must return only once every queued keyframe is done, and never hang once
+// the thread has stopped or when there is no thread.
+TEST(LocalMappingQueue, WaitUntilIdleReturnsWhenEveryQueuedKeyframeIsDone) {
+  SmallMap m(4, 60, [](int) { return std::vector<int>{0, 1, 2, 3}; });
+  const std::shared_ptr<Map> map(std::shared_ptr<Map>{}, &m.map);  // not owned: SmallMap keeps it
+  Config config;
+  config.threaded = true;
+  config.before_keyframe_job = [] { std::this_thread::sleep_for(std::chrono::milliseconds(50)); };
+  Atlas atlas;
+  StepTimes times;
+  LocalMapping mapping(config, atlas, times);
+  mapping.start_thread();
+  mapping.insert(map, {m.keyframes[2], m.keyframes[3]});
+  EXPECT_FALSE(mapping.idle());
+  mapping.wait_until_idle();
+  EXPECT_TRUE(mapping.idle());
+  EXPECT_EQ(mapping.keyframes_processed(), 2);
+  mapping.stop();
+  mapping.wait_until_idle();  // returns: no thread to wait for
+
+  config.threaded = false;
+  LocalMapping synchronous(config, atlas, times);
+  synchronous.insert(map, {m.keyframes[3]});
+  synchronous.wait_until_idle();  // returns at once: the synchronous mode processes in process_pending()
+  EXPECT_EQ(synchronous.keyframes_processed(), 0);
+  synchronous.process_pending();
+  EXPECT_EQ(synchronous.keyframes_processed(), 1);
 }
 
 }  // namespace

@@ -171,6 +171,8 @@ Stats System::stats() const {
   st.maps = static_cast<int>(impl_->atlas.maps().size());
   st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
   st.step_times_ms = impl_->times.totals();
+  if (auto it = st.step_times_ms.find("track_wait_for_mapping"); it != st.step_times_ms.end())
+    st.mapping_wait_s = it->second.first / 1000.0;
   return st;
 }
 

@@ -148,6 +148,7 @@ TEST(SystemEndToEnd, TrackingWaitsForALaggingLocalMapping) {
   EXPECT_EQ(r.stats.maps, 1) << summary(r.stats);
   EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.95 * kFrames)) << summary(r.stats);
   EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r.stats);
+  EXPECT_GT(r.stats.mapping_wait_s, 0.0) << summary(r.stats);  // it did wait
   int matched = 0;
   EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth))
       << summary(r.stats);
@@ -161,6 +162,7 @@ TEST(SystemEndToEnd, WithoutWaitingALaggingLocalMappingCostsTheTrack) {
   Config config = lagging.config(kLag, std::chrono::hours(1));
   config.wait_for_local_mapping = false;
   const RunResult r = lagging.track_all(config);
+  EXPECT_EQ(r.stats.mapping_wait_s, 0.0);
   int matched = 0;
   const double ate = test::ate_rms_sim3(r.trajectory, sequence().truth, &matched);
   EXPECT_TRUE(r.stats.maps > 1 || ate > 0.01 * path_length(sequence().truth)) << summary(r.stats) << ", ATE " << ate;

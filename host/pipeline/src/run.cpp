@@ -208,8 +208,7 @@ RunSummary run(const RunOptions& o) {
   sum.fps = n / std::max(wall_s, 1e-9);
   sum.peak_rss_mb = peak_rss_mb();
   sum.waits_for_local_mapping = cfg.threaded && cfg.wait_for_local_mapping;
-  if (auto it = stats.step_times_ms.find("track_wait_for_mapping"); it != stats.step_times_ms.end())
-    sum.mapping_wait_s = it->second.first / 1000.0;
+  sum.mapping_wait_s = stats.mapping_wait_s;
 
   JsonObject m;
   m.add("mission", mission.config.name())

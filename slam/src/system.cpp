@@ -23,6 +23,8 @@ Config checked(Config c) {
   if (!(c.keyframe_tracked_ratio > 0 && c.keyframe_tracked_ratio <= 1))
     throw std::invalid_argument("slam config: keyframe_tracked_ratio must be in (0, 1]");
   if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
+  if (c.busy_frames_after_keyframe < 0)
+    throw std::invalid_argument("slam config: busy_frames_after_keyframe must be >= 0");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");
@@ -171,7 +173,7 @@ Stats System::stats() const {
   st.maps = static_cast<int>(impl_->atlas.maps().size());
   st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
   st.step_times_ms = impl_->times.totals();
-  if (auto it = st.step_times_ms.find("track_wait_for_mapping"); it != st.step_times_ms.end())
+  if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())
     st.mapping_wait_s = it->second.first / 1000.0;
   return st;
 }

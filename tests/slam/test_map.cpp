@@ -217,5 +217,27 @@ TEST(LocalMappingQueue, WaitUntilIdleReturnsWhenEveryQueuedKeyframeIsDone) {
   EXPECT_EQ(synchronous.keyframes_processed(), 1);
 }
 
+// Tracking interrupts the local BA when it wants a keyframe (live-camera
+// rules). An interrupt that comes while a job runs, before its BA, must reach
+// that BA; it used to be cleared just before the BA started.
+TEST(LocalMappingQueue, AnInterruptDuringAJobCutsItsBundleAdjustmentShort) {
+  SmallMap m(4, 60, [](int) { return std::vector<int>{0, 1, 2, 3}; });
+  const std::shared_ptr<Map> map(std::shared_ptr<Map>{}, &m.map);  // not owned: SmallMap keeps it
+  LocalMapping* running = nullptr;
+  Config config;
+  config.threaded = true;
+  config.before_keyframe_job = [&running] { running->interrupt_ba(); };  // the job has been taken
+  Atlas atlas;
+  StepTimes times;
+  LocalMapping mapping(config, atlas, times);
+  running = &mapping;
+  mapping.start_thread();
+  mapping.insert(map, {m.keyframes[3]});
+  mapping.wait_until_idle();
+  EXPECT_EQ(mapping.keyframes_processed(), 1);
+  EXPECT_EQ(mapping.local_ba_aborted(), 1);
+  mapping.stop();
+}
+
 }  // namespace
 }  // namespace aie::slam

@@ -193,6 +193,14 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
   Config bad;
   bad.features = 5;
   EXPECT_THROW(System(test::test_camera(), bad), std::invalid_argument);
+  Config negative_gap;
+  negative_gap.busy_frames_after_keyframe = -1;  // would wrap to "never insert a keyframe"
+  try {
+    System(test::test_camera(), negative_gap);
+    ADD_FAILURE() << "a negative busy_frames_after_keyframe was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("busy_frames_after_keyframe"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -116,7 +116,7 @@ TrackResult Tracking::track(Frame frame) {
       result.inliers = inliers;
       const KeyframeDecision decision = decide_keyframe(frame, inliers);
       if (decision == KeyframeDecision::InsertAfterMapping) {
-        ScopedStep step(times_, "track_wait_for_mapping");
+        ScopedStep step(times_, kWaitForMappingStep);
         lock.unlock();
         local_mapping_.wait_until_idle();
         lock.lock();

@@ -16,6 +16,10 @@
 
 namespace aie::slam {
 
+// The step (in Stats::step_times_ms) that times tracking waiting for a busy
+// local mapping; System::stats() sums it into Stats::mapping_wait_s.
+inline constexpr const char* kWaitForMappingStep = "track_wait_for_mapping";
+
 class LocalMapping;
 
 class Tracking {

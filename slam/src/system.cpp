@@ -25,6 +25,10 @@ Config checked(Config c) {
   if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
   if (c.busy_frames_after_keyframe < 0)
     throw std::invalid_argument("slam config: busy_frames_after_keyframe must be >= 0");
+  if (c.revisit_keyframes < 0) throw std::invalid_argument("slam config: revisit_keyframes must be >= 0");
+  if (!(c.revisit_distance > 0)) throw std::invalid_argument("slam config: revisit_distance must be > 0");
+  if (!(c.revisit_max_angle_deg > 0 && c.revisit_max_angle_deg < 90))
+    throw std::invalid_argument("slam config: revisit_max_angle_deg must be in (0, 90)");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");

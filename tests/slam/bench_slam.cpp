@@ -111,6 +111,8 @@ int main(int argc, char** argv) {
   int busy_queue = defaults.busy_keyframe_queue;
   int rss_every = 0;
   double kf_ratio = defaults.keyframe_tracked_ratio;
+  int revisit = defaults.revisit_keyframes;
+  double revisit_distance = defaults.revisit_distance;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -127,6 +129,10 @@ int main(int argc, char** argv) {
       "keyframes queued while local mapping is busy (0: none, ORB-SLAM's monocular rule)")(
       "kf-ratio", po::value(&kf_ratio)->default_value(kf_ratio),
       "keyframe when fewer than this share of the reference keyframe's points are tracked")(
+      "revisit", po::value(&revisit)->default_value(revisit),
+      "keyframes near the frame's pose added to the local map (0: covisibility only)")(
+      "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
+      "how near, in median scene depths")(
       "rss-every", po::value(&rss_every)->default_value(0),
       "print RSS, keyframes and map points every N frames (memory over long runs)")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
@@ -186,6 +192,8 @@ int main(int argc, char** argv) {
     config.busy_keyframe_queue = busy_queue;
     config.wait_for_local_mapping = !no_wait;
     config.keyframe_tracked_ratio = kf_ratio;
+    config.revisit_keyframes = revisit;
+    config.revisit_distance = revisit_distance;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;

@@ -4,10 +4,12 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
@@ -168,6 +170,67 @@ TEST(SystemEndToEnd, WithoutWaitingALaggingLocalMappingCostsTheTrack) {
   EXPECT_TRUE(r.stats.maps > 1 || ate > 0.01 * path_length(sequence().truth)) << summary(r.stats) << ", ATE " << ate;
 }
 
+// A lap and a third of a faster circle (10 s a lap): the last third revisits
+// the start. Map points made during the revisit, and the ATE, with and
+// without the revisit search (Config::revisit_keyframes).
+constexpr int kLapFrames = 200;
+constexpr int kRevisitFrames = 70;
+
+struct RevisitRun {
+  int points_after_lap = 0, points_at_end = 0, maps = 0, frames_tracked = 0;
+  double ate = 0;
+  std::string text() const {
+    return "points after the lap " + std::to_string(points_after_lap) + ", at the end " + std::to_string(points_at_end) +
+           ", maps " + std::to_string(maps) + ", tracked " + std::to_string(frames_tracked) + ", ATE " +
+           std::to_string(ate * 1000) + " mm";
+  }
+};
+
+RevisitRun run_lap_and_revisit(int revisit_keyframes) {
+  static const Sequence seq = [] {
+    Sequence s;
+    test::SyntheticRoom room(8, 8, 3, 7);
+    s.truth = test::circle_trajectory(kLapFrames + kRevisitFrames, 20.0, 1.0, kLapFrames / 20.0);
+    for (const auto& p : s.truth) s.images.push_back(room.render(test::test_camera(), p.T_world_cam));
+    return s;
+  }();
+  Config config;
+  config.deterministic = true;
+  config.revisit_keyframes = revisit_keyframes;
+  System slam(test::test_camera(), config);
+  RevisitRun r;
+  for (size_t i = 0; i < seq.images.size(); ++i) {
+    slam.track(seq.images[i], seq.truth[i].timestamp);
+    if (i + 1 == kLapFrames) r.points_after_lap = slam.stats().map_points;
+  }
+  slam.shutdown();
+  const Stats s = slam.stats();
+  r.points_at_end = s.map_points;
+  r.maps = s.maps;
+  r.frames_tracked = s.frames_tracked;
+  int matched = 0;
+  r.ate = test::ate_rms_sim3(slam.trajectory(), seq.truth, &matched);
+  return r;
+}
+
+// Back at the start the keyframes of the first lap join the local map again:
+// their points are re-observed instead of the place being mapped anew. Without
+// the search (the control run) the revisit adds as many points as new ground.
+TEST(SystemEndToEnd, ARevisitedPlaceReusesItsMapPoints) {
+  const RevisitRun with = run_lap_and_revisit(Config{}.revisit_keyframes);
+  const RevisitRun without = run_lap_and_revisit(0);
+  for (const RevisitRun* r : {&with, &without}) {
+    ASSERT_EQ(r->maps, 1) << r->text();
+    ASSERT_GE(r->frames_tracked, static_cast<int>(0.95 * (kLapFrames + kRevisitFrames))) << r->text();
+  }
+  std::printf("revisit search: %s\nwithout it:     %s\n", with.text().c_str(), without.text().c_str());
+  const int grew_with = with.points_at_end - with.points_after_lap;
+  const int grew_without = without.points_at_end - without.points_after_lap;
+  EXPECT_GT(grew_without, 0) << without.text();
+  EXPECT_LT(grew_with, grew_without / 2) << "with: " << with.text() << "; without: " << without.text();
+  EXPECT_LE(with.ate, without.ate * 1.1) << "with: " << with.text() << "; without: " << without.text();
+}
+
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
   System slam(test::test_camera(), Config{});
   const cv::Mat blank(480, 640, CV_8U, cv::Scalar(90));
@@ -193,6 +256,18 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
   Config bad;
   bad.features = 5;
   EXPECT_THROW(System(test::test_camera(), bad), std::invalid_argument);
+  for (auto set : std::vector<std::function<void(Config&)>>{[](Config& c) { c.revisit_keyframes = -1; },
+                                                             [](Config& c) { c.revisit_distance = 0; },
+                                                             [](Config& c) { c.revisit_max_angle_deg = 90; }}) {
+    Config c;
+    set(c);
+    try {
+      System(test::test_camera(), c);
+      ADD_FAILURE() << "a bad revisit setting was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("revisit_"), std::string::npos) << e.what();
+    }
+  }
   Config negative_gap;
   negative_gap.busy_frames_after_keyframe = -1;  // would wrap to "never insert a keyframe"
   try {

@@ -377,6 +377,7 @@ void Tracking::update_local_map(Frame& frame) {
     add(kf->parent.get());
   }
   if (best) reference_keyframe_ = best->shared_from_this();
+  add_revisited_keyframes(frame);
   local_points_.clear();
   for (const auto& kf : local_keyframes_)
     for (const auto& mp : kf->map_points) {
@@ -384,6 +385,33 @@ void Tracking::update_local_map(Frame& frame) {
       mp->marked_local_points = frame.id;
       local_points_.push_back(mp);
     }
+}
+
+void Tracking::add_revisited_keyframes(const Frame& frame) {
+  // The covisibility graph does not lead back to a place mapped a lap ago:
+  // find its keyframes by pose instead (Config::revisit_keyframes).
+  if (config_.revisit_keyframes <= 0 || !reference_keyframe_) return;
+  const double depth = reference_keyframe_->median_depth();
+  if (!(depth > 0)) return;
+  const double max_distance = config_.revisit_distance * depth;
+  const double min_cos = std::cos(config_.revisit_max_angle_deg * M_PI / 180.0);
+  const Eigen::Vector3d center = frame.camera_center();
+  const Eigen::Vector3d axis = frame.T_cw.rotation().row(2).transpose();
+  std::vector<std::pair<double, KeyFrame*>> near;
+  for (const auto& [kid, kf] : atlas_.active_map()->keyframes()) {
+    if (kf->bad || kf->marked_for_tracking == frame.id) continue;
+    const double d = (kf->camera_center() - center).norm();
+    if (d > max_distance) continue;
+    if (kf->T_cw.rotation().row(2).dot(axis.transpose()) < min_cos) continue;
+    near.emplace_back(d, kf.get());
+  }
+  const size_t n = std::min(near.size(), static_cast<size_t>(config_.revisit_keyframes));
+  std::partial_sort(near.begin(), near.begin() + n, near.end(),
+                    [](const auto& a, const auto& b) { return a.first < b.first || (a.first == b.first && a.second->id < b.second->id); });
+  for (size_t i = 0; i < n; ++i) {
+    near[i].second->marked_for_tracking = frame.id;
+    local_keyframes_.push_back(near[i].second->shared_from_this());
+  }
 }
 
 bool Tracking::track_local_map(Frame& frame, int& inliers) {

@@ -47,6 +47,7 @@ class Tracking {
   bool track_reference_keyframe(Frame& frame);
   bool track_local_map(Frame& frame, int& inliers);
   void update_local_map(Frame& frame);
+  void add_revisited_keyframes(const Frame& frame);
   enum class KeyframeDecision { None, Insert, InsertAfterMapping };
   KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const;
   void create_keyframe(Frame& frame);

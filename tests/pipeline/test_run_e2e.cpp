@@ -125,6 +125,21 @@ TEST(RunE2E, TheMissionsInitFeatureFactorReachesTheInitialiser) {
   EXPECT_GT(first_frame_features(three.out_dir), 2000);
 }
 
+// A parallax no 20-frame stretch of the loop reaches (10 deg) refuses every
+// two-view attempt for low parallax; the default initialises.
+TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
+  const fs::path mission = work_dir() / "init_parallax.pbtxt";
+  std::ofstream(mission.string()) << "name: \"init_parallax\"\nslam { init_min_parallax_deg: 10 }\n";
+  auto strict = options(normal_sequence(), "parallax10", mission.string());
+  auto plain = options(normal_sequence(), "parallax_default");
+  strict.max_frames = plain.max_frames = 20;
+  const auto strict_summary = aie::pipeline::run(strict);
+  const auto plain_summary = aie::pipeline::run(plain);
+  EXPECT_EQ(strict_summary.init_time_s, -1.0);
+  EXPECT_NE(strict_summary.metrics_json.find("\"low_parallax\""), std::string::npos) << strict_summary.metrics_json;
+  EXPECT_GE(plain_summary.init_time_s, 0.0);
+}
+
 // Threaded runs on recorded data wait for local mapping; a mission for a live
 // camera must not (metrics.json says which pacing ran and where the time went).
 TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {

@@ -88,6 +88,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.ini_fast_threshold()) c.ini_fast = s.ini_fast_threshold();
   if (s.min_fast_threshold()) c.min_fast = s.min_fast_threshold();
   if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
+  if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;

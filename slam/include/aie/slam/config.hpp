@@ -63,10 +63,10 @@ struct Config {
   bool deterministic = false; // forces synchronous local mapping and a fixed seed
   uint64_t seed = 0;
   int local_ba_iterations = 10;  // second pass, after 5 robust iterations (as ORB-SLAM)
-  // Covisible keyframes optimised with the new one. 20 was as accurate on one
-  // pass, but with revisits each keyframe also sees the points of earlier
-  // passes and a 20-keyframe BA took ~140 ms, too slow for 30 fps (README).
-  int local_ba_window = 10;
+  // Covisible keyframes optimised with the new one. 10 makes the local BA ~35%
+  // cheaper now that revisits let keyframes see earlier passes' points, but
+  // cost accuracy (demo loop 2.6 -> 9.0 mm; slam/README.md, "Measured").
+  int local_ba_window = 20;
   // Called by local mapping before each keyframe it takes; tests use it to
   // stand for a slow or loaded machine.
   std::function<void()> before_keyframe_job;

@@ -29,6 +29,8 @@ Config checked(Config c) {
   if (!(c.revisit_distance > 0)) throw std::invalid_argument("slam config: revisit_distance must be > 0");
   if (!(c.revisit_max_angle_deg > 0 && c.revisit_max_angle_deg < 90))
     throw std::invalid_argument("slam config: revisit_max_angle_deg must be in (0, 90)");
+  if (!(c.init_min_parallax_deg > 0 && c.init_min_parallax_deg < 90))
+    throw std::invalid_argument("slam config: init_min_parallax_deg must be in (0, 90)");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");

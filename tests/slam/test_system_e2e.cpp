@@ -256,25 +256,23 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
   Config bad;
   bad.features = 5;
   EXPECT_THROW(System(test::test_camera(), bad), std::invalid_argument);
-  for (auto set : std::vector<std::function<void(Config&)>>{[](Config& c) { c.revisit_keyframes = -1; },
-                                                             [](Config& c) { c.revisit_distance = 0; },
-                                                             [](Config& c) { c.revisit_max_angle_deg = 90; }}) {
+  // Each bad value is refused with a message that names its field.
+  const std::vector<std::pair<std::string, std::function<void(Config&)>>> bad_values = {
+      {"busy_frames_after_keyframe", [](Config& c) { c.busy_frames_after_keyframe = -1; }},  // would wrap to "never"
+      {"revisit_keyframes", [](Config& c) { c.revisit_keyframes = -1; }},
+      {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
+      {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},
+      {"init_min_parallax_deg", [](Config& c) { c.init_min_parallax_deg = 0; }},
+  };
+  for (const auto& [field, set] : bad_values) {
     Config c;
     set(c);
     try {
       System(test::test_camera(), c);
-      ADD_FAILURE() << "a bad revisit setting was accepted";
+      ADD_FAILURE() << "a bad " << field << " was accepted";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("revisit_"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
     }
-  }
-  Config negative_gap;
-  negative_gap.busy_frames_after_keyframe = -1;  // would wrap to "never insert a keyframe"
-  try {
-    System(test::test_camera(), negative_gap);
-    ADD_FAILURE() << "a negative busy_frames_after_keyframe was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("busy_frames_after_keyframe"), std::string::npos) << e.what();
   }
 }
 

@@ -24,14 +24,17 @@ struct Sequence {
   std::vector<cv::Mat> images;
 };
 
+// The rendered room seen along a 1 m circle at 20 fps, one lap per period_s.
+Sequence render_circle(int frames, double period_s) {
+  Sequence s;
+  test::SyntheticRoom room(8, 8, 3, 7);
+  s.truth = test::circle_trajectory(frames, 20.0, 1.0, period_s);
+  for (const auto& p : s.truth) s.images.push_back(room.render(test::test_camera(), p.T_world_cam));
+  return s;
+}
+
 const Sequence& sequence() {
-  static const Sequence seq = [] {
-    Sequence s;
-    test::SyntheticRoom room(8, 8, 3, 7);
-    s.truth = test::circle_trajectory(kFrames, 20.0, 1.0, 20.0);
-    for (const auto& p : s.truth) s.images.push_back(room.render(test::test_camera(), p.T_world_cam));
-    return s;
-  }();
+  static const Sequence seq = render_circle(kFrames, 20.0);
   return seq;
 }
 
@@ -187,13 +190,7 @@ struct RevisitRun {
 };
 
 RevisitRun run_lap_and_revisit(int revisit_keyframes) {
-  static const Sequence seq = [] {
-    Sequence s;
-    test::SyntheticRoom room(8, 8, 3, 7);
-    s.truth = test::circle_trajectory(kLapFrames + kRevisitFrames, 20.0, 1.0, kLapFrames / 20.0);
-    for (const auto& p : s.truth) s.images.push_back(room.render(test::test_camera(), p.T_world_cam));
-    return s;
-  }();
+  static const Sequence seq = render_circle(kLapFrames + kRevisitFrames, kLapFrames / 20.0);
   Config config;
   config.deterministic = true;
   config.revisit_keyframes = revisit_keyframes;

@@ -46,15 +46,11 @@ struct Config {
   // whatever the machine's speed. false: ORB-SLAM's rules for a live camera that
   // must never stall (skip while busy; cut the BA short once one is overdue).
   bool wait_for_local_mapping = true;
-  // Revisits. The local map is the keyframes that share points with the frame
-  // and their neighbours; a lap later the keyframes of the same place share no
-  // points with the recent ones, so without this the place is mapped anew (the
-  // map grows every lap and drift stays). Up to revisit_keyframes keyframes whose
-  // camera is within revisit_distance (in median scene depths of the reference
-  // keyframe) of the frame's, looking within revisit_max_angle_deg of its
-  // direction, join the local map; their points are then matched, the new
-  // keyframes share them, and local BA and culling tie the passes together.
-  // 0: covisibility only (ORB-SLAM's local map, which leaves this to loop closing).
+  // Revisits: the covisibility graph never leads back to a place mapped a lap
+  // ago, so up to revisit_keyframes keyframes whose camera is within
+  // revisit_distance median scene depths of the frame's, looking within
+  // revisit_max_angle_deg of its direction, join the local map (slam/README.md,
+  // "Revisits"). 0: covisibility only, ORB-SLAM's local map.
   int revisit_keyframes = 10;
   double revisit_distance = 1.0;
   double revisit_max_angle_deg = 30;

@@ -25,6 +25,8 @@ Config checked(Config c) {
   if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
   if (c.busy_frames_after_keyframe < 0)
     throw std::invalid_argument("slam config: busy_frames_after_keyframe must be >= 0");
+  if (!(c.keyframe_covered_ratio >= 0 && c.keyframe_covered_ratio <= 1))
+    throw std::invalid_argument("slam config: keyframe_covered_ratio must be in [0, 1]");
   if (c.revisit_keyframes < 0) throw std::invalid_argument("slam config: revisit_keyframes must be >= 0");
   if (!(c.revisit_distance > 0)) throw std::invalid_argument("slam config: revisit_distance must be > 0");
   if (!(c.revisit_max_angle_deg > 0 && c.revisit_max_angle_deg < 90))

@@ -113,6 +113,7 @@ int main(int argc, char** argv) {
   double kf_ratio = defaults.keyframe_tracked_ratio;
   int revisit = defaults.revisit_keyframes;
   double revisit_distance = defaults.revisit_distance;
+  double covered = defaults.keyframe_covered_ratio;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -129,6 +130,8 @@ int main(int argc, char** argv) {
       "keyframes queued while local mapping is busy (0: none, ORB-SLAM's monocular rule)")(
       "kf-ratio", po::value(&kf_ratio)->default_value(kf_ratio),
       "keyframe when fewer than this share of the reference keyframe's points are tracked")(
+      "covered", po::value(&covered)->default_value(covered),
+      "no keyframe while more than this share of the tracked points are seen by 3 keyframes (0: off)")(
       "revisit", po::value(&revisit)->default_value(revisit),
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
@@ -194,6 +197,7 @@ int main(int argc, char** argv) {
     config.keyframe_tracked_ratio = kf_ratio;
     config.revisit_keyframes = revisit;
     config.revisit_distance = revisit_distance;
+    config.keyframe_covered_ratio = covered;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;

@@ -187,6 +187,25 @@ TEST(KeyframeCulling, FewObserverPointsKeepAKeyframe) {
   EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[1]));
 }
 
+// Tracking asks the same question of a frame before it makes a keyframe: the
+// frame is no observer itself, and its outliers do not count.
+TEST(KeyframeCulling, AFramesCoverageCountsItsInliersSeenByThreeKeyframes) {
+  SmallMap m(4, 60, [](int i) { return i < 50 ? std::vector<int>{0, 1, 2} : std::vector<int>{0}; });
+  const KeyFrame& view = *m.keyframes[3];  // stands for the frame: it sees no point itself
+  std::vector<std::shared_ptr<MapPoint>> points = m.keyframes[0]->map_points;
+  std::vector<bool> outlier(points.size(), false);
+  PointCoverage c = point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes);
+  EXPECT_EQ(c.considered, 60);
+  EXPECT_EQ(c.covered, 50);
+  EXPECT_FALSE(c.exceeds(0.9));  // 83%
+  for (int i = 50; i < 60; ++i) outlier[i] = true;  // the weak points were outliers
+  c = point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes);
+  EXPECT_EQ(c.considered, 50);
+  EXPECT_TRUE(c.exceeds(0.9));
+  // Keyframe 0 asking about itself: two others only.
+  EXPECT_EQ(point_coverage(*m.keyframes[0]->features, points, nullptr, m.keyframes[0].get(), kCoveringKeyframes).covered, 0);
+}
+
 // Tracking waits for local mapping (recorded data) through wait_until_idle():
 // it must return only once every queued keyframe is done, and never hang once
 // the thread has stopped or when there is no thread.

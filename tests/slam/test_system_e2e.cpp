@@ -180,52 +180,88 @@ constexpr int kLapFrames = 200;
 constexpr int kRevisitFrames = 70;
 
 struct RevisitRun {
-  int points_after_lap = 0, points_at_end = 0, maps = 0, frames_tracked = 0;
+  int points_after_lap = 0, points_at_end = 0, keyframes_after_lap = 0, keyframes_at_end = 0, maps = 0,
+      frames_tracked = 0;
   double ate = 0;
   std::string text() const {
     return "points after the lap " + std::to_string(points_after_lap) + ", at the end " + std::to_string(points_at_end) +
-           ", maps " + std::to_string(maps) + ", tracked " + std::to_string(frames_tracked) + ", ATE " +
-           std::to_string(ate * 1000) + " mm";
+           ", keyframes made after the lap " + std::to_string(keyframes_after_lap) + ", at the end " +
+           std::to_string(keyframes_at_end) + ", maps " + std::to_string(maps) + ", tracked " +
+           std::to_string(frames_tracked) + ", ATE " + std::to_string(ate * 1000) + " mm";
   }
 };
 
-RevisitRun run_lap_and_revisit(int revisit_keyframes) {
+// Keyframes made so far, culled ones included: each cost a local mapping job.
+int keyframes_made(const Stats& s) { return s.keyframes + s.keyframes_culled; }
+
+// Runs once per setting (two tests share the default run).
+const RevisitRun& run_lap_and_revisit(int revisit_keyframes, double covered_ratio) {
+  static std::map<std::pair<int, double>, RevisitRun> runs;
+  const auto key = std::make_pair(revisit_keyframes, covered_ratio);
+  if (auto it = runs.find(key); it != runs.end()) return it->second;
   static const Sequence seq = render_circle(kLapFrames + kRevisitFrames, kLapFrames / 20.0);
   Config config;
   config.deterministic = true;
   config.revisit_keyframes = revisit_keyframes;
+  config.keyframe_covered_ratio = covered_ratio;
   System slam(test::test_camera(), config);
   RevisitRun r;
   for (size_t i = 0; i < seq.images.size(); ++i) {
     slam.track(seq.images[i], seq.truth[i].timestamp);
-    if (i + 1 == kLapFrames) r.points_after_lap = slam.stats().map_points;
+    if (i + 1 == kLapFrames) {
+      r.points_after_lap = slam.stats().map_points;
+      r.keyframes_after_lap = keyframes_made(slam.stats());
+    }
   }
   slam.shutdown();
   const Stats s = slam.stats();
   r.points_at_end = s.map_points;
+  r.keyframes_at_end = keyframes_made(s);
   r.maps = s.maps;
   r.frames_tracked = s.frames_tracked;
   int matched = 0;
   r.ate = test::ate_rms_sim3(slam.trajectory(), seq.truth, &matched);
-  return r;
+  return runs[key] = r;
+}
+
+void expect_whole_run(const RevisitRun& r) {
+  ASSERT_EQ(r.maps, 1) << r.text();
+  ASSERT_GE(r.frames_tracked, static_cast<int>(0.95 * (kLapFrames + kRevisitFrames))) << r.text();
 }
 
 // Back at the start the keyframes of the first lap join the local map again:
 // their points are re-observed instead of the place being mapped anew. Without
 // the search (the control run) the revisit adds as many points as new ground.
 TEST(SystemEndToEnd, ARevisitedPlaceReusesItsMapPoints) {
-  const RevisitRun with = run_lap_and_revisit(Config{}.revisit_keyframes);
-  const RevisitRun without = run_lap_and_revisit(0);
-  for (const RevisitRun* r : {&with, &without}) {
-    ASSERT_EQ(r->maps, 1) << r->text();
-    ASSERT_GE(r->frames_tracked, static_cast<int>(0.95 * (kLapFrames + kRevisitFrames))) << r->text();
-  }
+  const Config defaults;
+  const RevisitRun& with = run_lap_and_revisit(defaults.revisit_keyframes, defaults.keyframe_covered_ratio);
+  const RevisitRun& without = run_lap_and_revisit(0, defaults.keyframe_covered_ratio);
+  expect_whole_run(with);
+  expect_whole_run(without);
   std::printf("revisit search: %s\nwithout it:     %s\n", with.text().c_str(), without.text().c_str());
   const int grew_with = with.points_at_end - with.points_after_lap;
   const int grew_without = without.points_at_end - without.points_after_lap;
   EXPECT_GT(grew_without, 0) << without.text();
   EXPECT_LT(grew_with, grew_without / 2) << "with: " << with.text() << "; without: " << without.text();
   EXPECT_LE(with.ate, without.ate * 1.1) << "with: " << with.text() << "; without: " << without.text();
+}
+
+// On the revisit the frames see points that first-lap keyframes already hold:
+// a keyframe there would be culled as redundant, so none is made
+// (Config::keyframe_covered_ratio), and the accuracy stays.
+TEST(SystemEndToEnd, ACoveredViewMakesNoKeyframe) {
+  const Config defaults;
+  const RevisitRun& skip = run_lap_and_revisit(defaults.revisit_keyframes, defaults.keyframe_covered_ratio);
+  const RevisitRun& make = run_lap_and_revisit(defaults.revisit_keyframes, 0.0);
+  expect_whole_run(skip);
+  expect_whole_run(make);
+  std::printf("covered views skipped: %s\nkeyframes made:        %s\n", skip.text().c_str(), make.text().c_str());
+  // The first lap sees new ground all the way: the rule changes (almost) nothing there.
+  EXPECT_NEAR(skip.keyframes_after_lap, make.keyframes_after_lap, 0.1 * make.keyframes_after_lap);
+  const int revisit_skip = skip.keyframes_at_end - skip.keyframes_after_lap;
+  const int revisit_make = make.keyframes_at_end - make.keyframes_after_lap;
+  EXPECT_LT(revisit_skip, 0.7 * revisit_make) << "skip: " << skip.text() << "; make: " << make.text();
+  EXPECT_LE(skip.ate, make.ate * 1.1) << "skip: " << skip.text() << "; make: " << make.text();
 }
 
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
@@ -256,6 +292,7 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
   // Each bad value is refused with a message that names its field.
   const std::vector<std::pair<std::string, std::function<void(Config&)>>> bad_values = {
       {"busy_frames_after_keyframe", [](Config& c) { c.busy_frames_after_keyframe = -1; }},  // would wrap to "never"
+      {"keyframe_covered_ratio", [](Config& c) { c.keyframe_covered_ratio = 1.5; }},
       {"revisit_keyframes", [](Config& c) { c.revisit_keyframes = -1; }},
       {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
       {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},

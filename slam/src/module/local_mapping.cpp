@@ -13,27 +13,28 @@
 
 namespace aie::slam {
 
-bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers, double ratio) {
-  int considered = 0, redundant = 0;
-  const Features& f = *keyframe.features;
-  for (size_t i = 0; i < keyframe.map_points.size(); ++i) {
-    const auto& mp = keyframe.map_points[i];
-    if (!mp || mp->bad) continue;
-    if (static_cast<int>(mp->observations.size()) <= min_other_observers) {
-      ++considered;  // a point few keyframes see makes this keyframe useful
-      continue;
-    }
-    ++considered;
-    const int level = f.keypoints[i].octave;
+PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
+                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers) {
+  PointCoverage c;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto& mp = points[i];
+    if (!mp || mp->bad || (outlier && (*outlier)[i])) continue;
+    ++c.considered;  // a point too few keyframes see makes the view useful
+    if (static_cast<int>(mp->observations.size()) < min_observers) continue;
+    const int level = features.keypoints[i].octave;
     int others = 0;
     for (const auto& [kid, obs] : mp->observations) {
-      if (kid == keyframe.id || obs.first->bad) continue;
+      if (obs.first == self || obs.first->bad) continue;
       if (obs.first->features->keypoints[obs.second].octave <= level + 1) ++others;
-      if (others >= min_other_observers) break;
+      if (others >= min_observers) break;
     }
-    if (others >= min_other_observers) ++redundant;
+    if (others >= min_observers) ++c.covered;
   }
-  return considered > 0 && redundant > ratio * considered;
+  return c;
+}
+
+bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers, double ratio) {
+  return point_coverage(*keyframe.features, keyframe.map_points, nullptr, &keyframe, min_other_observers).exceeds(ratio);
 }
 
 LocalMapping::LocalMapping(const Config& config, Atlas& atlas, StepTimes& times)

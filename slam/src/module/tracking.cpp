@@ -455,6 +455,14 @@ Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inl
     std::fprintf(stderr, "kfdec frame %llu inliers %d ref %d idle %d waited %d queued %zu\n", (unsigned long long)frame.id,
                  inliers, reference_matches, idle, waited_max, local_mapping_.queued());
   if (!few_tracked) return KeyframeDecision::None;
+  // A keyframe that culling would remove at once (a place seen before, or a
+  // hovering camera) costs a whole local mapping job and adds nothing: skip it
+  // while the frame still tracks at least half the reference's points.
+  constexpr double kCoveredMinTrackedShare = 0.5;
+  if (config_.keyframe_covered_ratio > 0 && !waited_max && inliers >= kCoveredMinTrackedShare * reference_matches &&
+      point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes)
+          .exceeds(config_.keyframe_covered_ratio))
+    return KeyframeDecision::None;
   // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
   const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
   if (!config_.threaded || idle) return waited_max || can_insert ? KeyframeDecision::Insert : KeyframeDecision::None;

@@ -4,6 +4,7 @@
 #include <ceres/rotation.h>
 
 #include <algorithm>
+#include <deque>
 #include <map>
 
 #include "aie/slam/data/keyframe.hpp"
@@ -113,6 +114,36 @@ class AnalyticReprojectionCost : public ceres::SizedCostFunction<2, 6, 3> {
   }
 
  private:
+  double u_, v_, fx_, fy_, cx_, cy_, sqrt_info_;
+};
+
+// An observation by a keyframe that the BA holds fixed: the pose is folded in,
+// so the residual has no pose block (Ceres would drop it from the reduced
+// problem anyway) and no rotation is rebuilt from angle-axis per evaluation.
+class AnalyticFixedPoseCost : public ceres::SizedCostFunction<2, 3> {
+ public:
+  AnalyticFixedPoseCost(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, double u, double v, double fx, double fy,
+                        double cx, double cy, double sqrt_info)
+      : R_(R), t_(t), u_(u), v_(v), fx_(fx), fy_(fy), cx_(cx), cy_(cy), sqrt_info_(sqrt_info) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Vector3d p = R_ * Eigen::Map<const Eigen::Vector3d>(parameters[0]) + t_;
+    if (p.z() < 1e-6) return false;
+    const double iz = 1.0 / p.z();
+    residuals[0] = sqrt_info_ * (fx_ * p.x() * iz + cx_ - u_);
+    residuals[1] = sqrt_info_ * (fy_ * p.y() * iz + cy_ - v_);
+    if (jacobians && jacobians[0]) {
+      Eigen::Matrix<double, 2, 3> Jp;
+      Jp << sqrt_info_ * fx_ * iz, 0, -sqrt_info_ * fx_ * p.x() * iz * iz, 0, sqrt_info_ * fy_ * iz,
+          -sqrt_info_ * fy_ * p.y() * iz * iz;
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(jacobians[0]);
+      J = Jp * R_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Matrix3d R_;
+  Eigen::Vector3d t_;
   double u_, v_, fx_, fy_, cx_, cy_, sqrt_info_;
 };
 
@@ -332,32 +363,49 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
       o.outlier = behind || chi2 > kChi2Mono;
     }
   };
+  // Fixed poses do not move: their rotations are built once, not per evaluation.
+  std::vector<Eigen::Matrix3d> fixed_rotation(poses_.size());
+  std::vector<Eigen::Vector3d> fixed_translation(poses_.size());
+  for (size_t i = 0; i < poses_.size(); ++i) {
+    if (!poses_[i].fixed) continue;
+    const double* p = poses_[i].params;
+    ceres::AngleAxisToRotationMatrix(p, ceres::ColumnMajorAdapter3x3(fixed_rotation[i].data()));
+    fixed_translation[i] = Eigen::Vector3d(p[3], p[4], p[5]);
+  }
   auto run = [&](int iterations, bool robust, bool skip_outliers) {
     ceres::Problem::Options problem_options;
+    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    // The cost functions live here in blocks, not one heap object per
+    // residual; a deque never moves them, so the pointers Ceres keeps stay
+    // valid, and it outlives the problem.
+    std::deque<AnalyticReprojectionCost> free_costs;
+    std::deque<AnalyticFixedPoseCost> fixed_costs;
     ceres::Problem problem(problem_options);
     std::vector<bool> pose_used(poses_.size(), false), point_used(points_.size(), false);
     int residuals = 0;
     for (const Observation& o : observations_) {
       if (skip_outliers && o.outlier) continue;
       bool behind = false;
-      chi2_of(poses_[o.pose].params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info, &behind);
+      PoseBlock& pose = poses_[o.pose];
+      chi2_of(pose.params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info, &behind);
       if (behind) continue;  // Ceres needs a valid residual at the start
-      auto* cost = new AnalyticReprojectionCost(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info);
-      problem.AddResidualBlock(cost, robust ? &huber : nullptr, poses_[o.pose].params, points_[o.point].params);
-      pose_used[o.pose] = true;
+      if (pose.fixed) {
+        fixed_costs.emplace_back(fixed_rotation[o.pose], fixed_translation[o.pose], o.u, o.v, fx_, fy_, cx_, cy_,
+                                 o.sqrt_info);
+        problem.AddResidualBlock(&fixed_costs.back(), robust ? &huber : nullptr, points_[o.point].params);
+      } else {
+        free_costs.emplace_back(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info);
+        problem.AddResidualBlock(&free_costs.back(), robust ? &huber : nullptr, pose.params, points_[o.point].params);
+        pose_used[o.pose] = true;
+      }
       point_used[o.point] = true;
       ++residuals;
     }
     if (residuals == 0) return;
-    for (size_t i = 0; i < poses_.size(); ++i) {
-      if (!pose_used[i]) continue;
-      if (poses_[i].fixed)
-        problem.SetParameterBlockConstant(poses_[i].params);
-      else
-        problem.SetManifold(poses_[i].params, &manifold);
-    }
+    for (size_t i = 0; i < poses_.size(); ++i)
+      if (pose_used[i]) problem.SetManifold(poses_[i].params, &manifold);
     ceres::Solver::Summary summary;
     // Few cameras: the reduced camera system is small and dense.
     const auto solver = poses_.size() <= 80 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;

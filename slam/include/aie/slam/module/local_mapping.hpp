@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "aie/slam/config.hpp"
 #include "aie/slam/timing.hpp"
@@ -20,13 +21,27 @@ namespace aie::slam {
 
 class KeyFrame;
 class MapPoint;
+struct Features;
 class Map;
 class Atlas;
 
-// A keyframe is redundant when `ratio` of its points (seen by more than
-// `min_other_observers` keyframes) are seen by at least that many other keyframes at the same or
-// a finer scale. Caller holds the map mutex.
-bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = 3, double ratio = 0.9);
+// How many of a view's points (those not flagged as outliers) are covered:
+// seen by at least `min_observers` keyframes other than `self` at the same or
+// a finer scale (keypoint level + 1). Caller holds the map mutex.
+struct PointCoverage {
+  int considered = 0;
+  int covered = 0;
+  bool exceeds(double ratio) const { return considered > 0 && covered > ratio * considered; }
+};
+PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
+                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers);
+
+// Keyframes that must also see a point for it to count as covered (ORB-SLAM's culling rule).
+constexpr int kCoveringKeyframes = 3;
+
+// A keyframe is redundant when more than `ratio` of its points are covered by
+// `min_other_observers` other keyframes. Caller holds the map mutex.
+bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = kCoveringKeyframes, double ratio = 0.9);
 
 class LocalMapping {
  public:

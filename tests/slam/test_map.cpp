@@ -204,6 +204,10 @@ TEST(KeyframeCulling, AFramesCoverageCountsItsInliersSeenByThreeKeyframes) {
   EXPECT_TRUE(c.exceeds(0.9));
   // Keyframe 0 asking about itself: two others only.
   EXPECT_EQ(point_coverage(*m.keyframes[0]->features, points, nullptr, m.keyframes[0].get(), kCoveringKeyframes).covered, 0);
+  // Tracking counts a point only when one of its observers is older than a
+  // bound (an earlier pass): here keyframe 0 is, for a bound of 1, and none for 0.
+  EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1).covered, 50);
+  EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 0).covered, 0);
 }
 
 // Tracking waits for local mapping (recorded data) through wait_until_idle():

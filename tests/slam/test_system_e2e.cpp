@@ -105,8 +105,10 @@ TEST(SystemEndToEnd, ThreadedLocalMappingTracksToo) {
   const RunResult r = run(config, kFrames);
   EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.9 * kFrames)) << summary(r.stats);
   int matched = 0;
-  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth))
-      << summary(r.stats);
+  const double ate = test::ate_rms_sim3(r.trajectory, sequence().truth, &matched);
+  std::printf("threaded: ATE %.2f mm on a %.2f m path; %s\n", ate * 1000, path_length(sequence().truth),
+              summary(r.stats).c_str());
+  EXPECT_LT(ate, 0.01 * path_length(sequence().truth)) << summary(r.stats);
 }
 
 // A local mapping that falls behind (a loaded machine, or data that comes

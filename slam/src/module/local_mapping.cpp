@@ -14,7 +14,8 @@
 namespace aie::slam {
 
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
-                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers) {
+                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
+                             uint64_t one_observer_before) {
   PointCoverage c;
   for (size_t i = 0; i < points.size(); ++i) {
     const auto& mp = points[i];
@@ -23,12 +24,15 @@ PointCoverage point_coverage(const Features& features, const std::vector<std::sh
     if (static_cast<int>(mp->observations.size()) < min_observers) continue;
     const int level = features.keypoints[i].octave;
     int others = 0;
+    bool old_one = false;
     for (const auto& [kid, obs] : mp->observations) {
       if (obs.first == self || obs.first->bad) continue;
-      if (obs.first->features->keypoints[obs.second].octave <= level + 1) ++others;
-      if (others >= min_observers) break;
+      if (obs.first->features->keypoints[obs.second].octave > level + 1) continue;
+      ++others;
+      old_one = old_one || kid < one_observer_before;
+      if (others >= min_observers && old_one) break;
     }
-    if (others >= min_observers) ++c.covered;
+    if (others >= min_observers && old_one) ++c.covered;
   }
   return c;
 }

@@ -288,6 +288,7 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   reference_keyframe_ = kf2;
   last_ref_pose_at_track_ = kf2->T_cw;
   last_keyframe_frame_id_ = frame.id;
+  last_keyframe_id_ = kf2->id;
   local_keyframes_ = {kf1, kf2};
   local_points_.clear();
   for (const auto& [pid, mp] : map->points()) local_points_.push_back(mp);
@@ -455,12 +456,18 @@ Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inl
     std::fprintf(stderr, "kfdec frame %llu inliers %d ref %d idle %d waited %d queued %zu\n", (unsigned long long)frame.id,
                  inliers, reference_matches, idle, waited_max, local_mapping_.queued());
   if (!few_tracked) return KeyframeDecision::None;
-  // A keyframe that culling would remove at once (a place seen before, or a
-  // hovering camera) costs a whole local mapping job and adds nothing: skip it
-  // while the frame still tracks at least half the reference's points.
+  // On a revisit a keyframe that culling would remove at once costs a whole
+  // local mapping job and adds nothing: skip it while the frame still tracks
+  // at least half the reference's points. Only points that a keyframe older
+  // than the local BA window also sees count: on a first pass (a dense run of
+  // recent keyframes) the new keyframe also triangulates the ground coming
+  // into view, and skipping it cost accuracy.
   constexpr double kCoveredMinTrackedShare = 0.5;
-  if (config_.keyframe_covered_ratio > 0 && !waited_max && inliers >= kCoveredMinTrackedShare * reference_matches &&
-      point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes)
+  const uint64_t window = static_cast<uint64_t>(config_.local_ba_window);
+  if (config_.keyframe_covered_ratio > 0 && !waited_max && last_keyframe_id_ > window &&
+      inliers >= kCoveredMinTrackedShare * reference_matches &&
+      point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes,
+                     last_keyframe_id_ - window)
           .exceeds(config_.keyframe_covered_ratio))
     return KeyframeDecision::None;
   // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
@@ -499,6 +506,7 @@ void Tracking::create_keyframe(Frame& frame) {
   kf->update_connections();
   reference_keyframe_ = kf;
   last_keyframe_frame_id_ = frame.id;
+  last_keyframe_id_ = kf->id;
   local_mapping_.insert(map, {kf});
 }
 

@@ -34,9 +34,10 @@ struct Config {
   // threaded mode with wait_for_local_mapping waits for it from then on.
   int busy_frames_after_keyframe = 2;
   // No keyframe while more than this share of the frame's tracked points are
-  // seen by 3 keyframes or more at the same or a finer scale: culling's
-  // redundancy rule, applied before the keyframe costs a local mapping job
-  // (slam/README.md, "Covered views"). 0: off.
+  // seen by 3 keyframes or more at the same or a finer scale, one of them
+  // older than the local BA window (a revisit): culling's redundancy rule,
+  // applied before the keyframe costs a local mapping job (slam/README.md,
+  // "Covered views"). 0: off.
   double keyframe_covered_ratio = 0.9;
   // While local mapping is busy a keyframe is queued only when fewer than this
   // many are waiting (0: never, ORB-SLAM's monocular rule; tracking then just

@@ -27,14 +27,16 @@ class Atlas;
 
 // How many of a view's points (those not flagged as outliers) are covered:
 // seen by at least `min_observers` keyframes other than `self` at the same or
-// a finer scale (keypoint level + 1). Caller holds the map mutex.
+// a finer scale (keypoint level + 1), one of them with an id below
+// `one_observer_before` (by default any). Caller holds the map mutex.
 struct PointCoverage {
   int considered = 0;
   int covered = 0;
   bool exceeds(double ratio) const { return considered > 0 && covered > ratio * considered; }
 };
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
-                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers);
+                             const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
+                             uint64_t one_observer_before = ~uint64_t{0});
 
 // Keyframes that must also see a point for it to count as covered (ORB-SLAM's culling rule).
 constexpr int kCoveringKeyframes = 3;

@@ -67,6 +67,7 @@ class Tracking {
   Frame last_frame_;
   Eigen::Isometry3d last_ref_pose_at_track_ = Eigen::Isometry3d::Identity();  // reference pose when last_frame_ was tracked
   bool last_frame_tracked_ = false;
+  uint64_t last_keyframe_id_ = 0;
   bool has_velocity_ = false;
   Eigen::Isometry3d velocity_ = Eigen::Isometry3d::Identity();
   std::shared_ptr<KeyFrame> reference_keyframe_;

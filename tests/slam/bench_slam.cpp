@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
       "kf-ratio", po::value(&kf_ratio)->default_value(kf_ratio),
       "keyframe when fewer than this share of the reference keyframe's points are tracked")(
       "covered", po::value(&covered)->default_value(covered),
-      "no keyframe while more than this share of the tracked points are seen by 3 keyframes (0: off)")(
+      "no keyframe while more than this share of the tracked points are seen by 3 keyframes, one older than the BA window (0: off)")(
       "revisit", po::value(&revisit)->default_value(revisit),
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),

@@ -6,6 +6,7 @@
 
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/tracking.hpp"
 #include "aie/slam/timing.hpp"
 #include "map_fixture.hpp"
 
@@ -208,6 +209,20 @@ TEST(KeyframeCulling, AFramesCoverageCountsItsInliersSeenByThreeKeyframes) {
   // bound (an earlier pass): here keyframe 0 is, for a bound of 1, and none for 0.
   EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1).covered, 50);
   EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 0).covered, 0);
+}
+
+// The decision on top of the count: covered beyond the ratio, and still
+// tracking half of the reference keyframe's points.
+TEST(KeyframeCulling, ACoveredViewNeedsNoKeyframeWhileItTracksHalfTheReference) {
+  PointCoverage c;
+  c.considered = 100;
+  c.covered = 95;
+  EXPECT_TRUE(covered_view_needs_no_keyframe(c, 300, 400, 0.9));
+  EXPECT_TRUE(covered_view_needs_no_keyframe(c, 200, 400, 0.9));
+  EXPECT_FALSE(covered_view_needs_no_keyframe(c, 199, 400, 0.9));  // losing the view: a keyframe it is
+  EXPECT_FALSE(covered_view_needs_no_keyframe(c, 300, 400, 0.0));  // the rule off
+  c.covered = 90;
+  EXPECT_FALSE(covered_view_needs_no_keyframe(c, 300, 400, 0.9));  // not more than 90%
 }
 
 // Tracking waits for local mapping (recorded data) through wait_until_idle():

@@ -93,6 +93,21 @@ TEST(SystemEndToEnd, DeterministicModeGivesTheSameTrajectoryTwice) {
   EXPECT_EQ(a.stats.keyframes, b.stats.keyframes);
 }
 
+// The covered-view rule is for revisits: on a first pass (the room's 120
+// frames see new ground all the way) it must change nothing. Applied to
+// first passes too it made 34 keyframes here instead of 40 (and on the same
+// room in bench_slam 28 instead of 40, 48% more ATE).
+TEST(SystemEndToEnd, ACoveredViewRuleLeavesAFirstPassAlone) {
+  Config with, without;
+  with.deterministic = without.deterministic = true;
+  without.keyframe_covered_ratio = 0;
+  const RunResult a = run(with, kFrames), b = run(without, kFrames);
+  EXPECT_EQ(a.stats.keyframes + a.stats.keyframes_culled, b.stats.keyframes + b.stats.keyframes_culled);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i)
+    ASSERT_TRUE(a.trajectory[i].T_world_cam.matrix() == b.trajectory[i].T_world_cam.matrix()) << "frame " << i;
+}
+
 std::string summary(const Stats& s) {
   return "maps " + std::to_string(s.maps) + ", keyframes " + std::to_string(s.keyframes) + ", points " +
          std::to_string(s.map_points) + ", tracked " + std::to_string(s.frames_tracked) + ", local BAs cut short " +

@@ -444,6 +444,11 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
   return inliers >= config_.min_tracked_inliers;
 }
 
+bool covered_view_needs_no_keyframe(const PointCoverage& coverage, int inliers, int reference_matches, double ratio) {
+  constexpr double kMinTrackedShare = 0.5;
+  return ratio > 0 && inliers >= kMinTrackedShare * reference_matches && coverage.exceeds(ratio);
+}
+
 Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) const {
   const std::shared_ptr<Map> map = atlas_.active_map();
   const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
@@ -457,18 +462,15 @@ Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inl
                  inliers, reference_matches, idle, waited_max, local_mapping_.queued());
   if (!few_tracked) return KeyframeDecision::None;
   // On a revisit a keyframe that culling would remove at once costs a whole
-  // local mapping job and adds nothing: skip it while the frame still tracks
-  // at least half the reference's points. Only points that a keyframe older
+  // local mapping job and adds nothing. Only points that a keyframe older
   // than the local BA window also sees count: on a first pass (a dense run of
   // recent keyframes) the new keyframe also triangulates the ground coming
   // into view, and skipping it cost accuracy.
-  constexpr double kCoveredMinTrackedShare = 0.5;
   const uint64_t window = static_cast<uint64_t>(config_.local_ba_window);
   if (config_.keyframe_covered_ratio > 0 && !waited_max && last_keyframe_id_ > window &&
-      inliers >= kCoveredMinTrackedShare * reference_matches &&
-      point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes,
-                     last_keyframe_id_ - window)
-          .exceeds(config_.keyframe_covered_ratio))
+      covered_view_needs_no_keyframe(point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr,
+                                                    kCoveringKeyframes, last_keyframe_id_ - window),
+                                     inliers, reference_matches, config_.keyframe_covered_ratio))
     return KeyframeDecision::None;
   // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
   const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;

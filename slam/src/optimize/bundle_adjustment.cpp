@@ -77,12 +77,10 @@ class LeftPoseManifold : public ceres::Manifold {
 // Reprojection residual (whitened by the level's sigma) and its Jacobians:
 // d/d(delta) of the pose on the left and d/dX of the point. Returns false for
 // a point behind the camera (Ceres then rejects the step).
-inline bool reprojection(const double* pose, const double* point, double u, double v, double fx, double fy, double cx,
-                         double cy, double sqrt_info, double* residual, double* J_pose, double* J_point) {
-  double R[9];
-  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R));
-  const Eigen::Map<const Eigen::Matrix3d> Rm(R);
-  const Eigen::Vector3d p = Rm * Eigen::Vector3d(point[0], point[1], point[2]) + Eigen::Vector3d(pose[3], pose[4], pose[5]);
+inline bool reprojection(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const double* point, double u, double v,
+                         double fx, double fy, double cx, double cy, double sqrt_info, double* residual, double* J_pose,
+                         double* J_point) {
+  const Eigen::Vector3d p = R * Eigen::Vector3d(point[0], point[1], point[2]) + t;
   if (p.z() < 1e-6) return false;
   const double iz = 1.0 / p.z();
   residual[0] = sqrt_info * (fx * p.x() * iz + cx - u);
@@ -99,9 +97,18 @@ inline bool reprojection(const double* pose, const double* point, double u, doub
   }
   if (J_point) {
     Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(J_point);
-    J = Jp * Rm;
+    J = Jp * R;
   }
   return true;
+}
+
+// The same with the pose as angle-axis + translation parameters.
+inline bool reprojection(const double* pose, const double* point, double u, double v, double fx, double fy, double cx,
+                         double cy, double sqrt_info, double* residual, double* J_pose, double* J_point) {
+  Eigen::Matrix3d R;
+  ceres::AngleAxisToRotationMatrix(pose, ceres::ColumnMajorAdapter3x3(R.data()));
+  return reprojection(R, Eigen::Vector3d(pose[3], pose[4], pose[5]), point, u, v, fx, fy, cx, cy, sqrt_info, residual,
+                      J_pose, J_point);
 }
 
 class AnalyticReprojectionCost : public ceres::SizedCostFunction<2, 6, 3> {
@@ -126,19 +133,8 @@ class AnalyticFixedPoseCost : public ceres::SizedCostFunction<2, 3> {
                         double cx, double cy, double sqrt_info)
       : R_(R), t_(t), u_(u), v_(v), fx_(fx), fy_(fy), cx_(cx), cy_(cy), sqrt_info_(sqrt_info) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const Eigen::Vector3d p = R_ * Eigen::Map<const Eigen::Vector3d>(parameters[0]) + t_;
-    if (p.z() < 1e-6) return false;
-    const double iz = 1.0 / p.z();
-    residuals[0] = sqrt_info_ * (fx_ * p.x() * iz + cx_ - u_);
-    residuals[1] = sqrt_info_ * (fy_ * p.y() * iz + cy_ - v_);
-    if (jacobians && jacobians[0]) {
-      Eigen::Matrix<double, 2, 3> Jp;
-      Jp << sqrt_info_ * fx_ * iz, 0, -sqrt_info_ * fx_ * p.x() * iz * iz, 0, sqrt_info_ * fy_ * iz,
-          -sqrt_info_ * fy_ * p.y() * iz * iz;
-      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(jacobians[0]);
-      J = Jp * R_;
-    }
-    return true;
+    return reprojection(R_, t_, parameters[0], u_, v_, fx_, fy_, cx_, cy_, sqrt_info_, residuals, nullptr,
+                        jacobians ? jacobians[0] : nullptr);
   }
 
  private:
@@ -364,14 +360,9 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
     }
   };
   // Fixed poses do not move: their rotations are built once, not per evaluation.
-  std::vector<Eigen::Matrix3d> fixed_rotation(poses_.size());
-  std::vector<Eigen::Vector3d> fixed_translation(poses_.size());
-  for (size_t i = 0; i < poses_.size(); ++i) {
-    if (!poses_[i].fixed) continue;
-    const double* p = poses_[i].params;
-    ceres::AngleAxisToRotationMatrix(p, ceres::ColumnMajorAdapter3x3(fixed_rotation[i].data()));
-    fixed_translation[i] = Eigen::Vector3d(p[3], p[4], p[5]);
-  }
+  std::vector<Eigen::Isometry3d> fixed_pose(poses_.size(), Eigen::Isometry3d::Identity());
+  for (size_t i = 0; i < poses_.size(); ++i)
+    if (poses_[i].fixed) fixed_pose[i] = params_to_pose(poses_[i].params);
   auto run = [&](int iterations, bool robust, bool skip_outliers) {
     ceres::Problem::Options problem_options;
     problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -392,8 +383,8 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
       chi2_of(pose.params, points_[o.point].params, o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info, &behind);
       if (behind) continue;  // Ceres needs a valid residual at the start
       if (pose.fixed) {
-        fixed_costs.emplace_back(fixed_rotation[o.pose], fixed_translation[o.pose], o.u, o.v, fx_, fy_, cx_, cy_,
-                                 o.sqrt_info);
+        fixed_costs.emplace_back(fixed_pose[o.pose].linear(), fixed_pose[o.pose].translation(), o.u, o.v, fx_, fy_,
+                                 cx_, cy_, o.sqrt_info);
         problem.AddResidualBlock(&fixed_costs.back(), robust ? &huber : nullptr, points_[o.point].params);
       } else {
         free_costs.emplace_back(o.u, o.v, fx_, fy_, cx_, cy_, o.sqrt_info);

@@ -21,6 +21,13 @@ namespace aie::slam {
 inline constexpr const char* kWaitForMappingStep = "track_wait_for_mapping";
 
 class LocalMapping;
+struct PointCoverage;
+
+// The covered-view rule of the keyframe decision (Config::keyframe_covered_ratio):
+// a view whose points are covered beyond `ratio` needs no keyframe, as long
+// as it still tracks at least half of the reference keyframe's points (a
+// frame losing its view keeps getting keyframes). `ratio` 0: never.
+bool covered_view_needs_no_keyframe(const PointCoverage& coverage, int inliers, int reference_matches, double ratio);
 
 class Tracking {
  public:

@@ -8,6 +8,7 @@
 #include "aie/slam/feature/orb_extractor.hpp"
 #include "aie/slam/module/local_mapping.hpp"
 #include "aie/slam/module/tracking.hpp"
+#include "aie/slam/optimize/bundle_adjustment.hpp"
 
 namespace aie::slam {
 
@@ -20,6 +21,7 @@ Config checked(Config c) {
   if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
   if (c.local_ba_window < 1) throw std::invalid_argument("slam config: local_ba_window must be >= 1");
   if (c.local_ba_iterations < 0) throw std::invalid_argument("slam config: local_ba_iterations must be >= 0");
+  if (c.final_ba_iterations < 0) throw std::invalid_argument("slam config: final_ba_iterations must be >= 0");
   if (!(c.keyframe_tracked_ratio > 0 && c.keyframe_tracked_ratio <= 1))
     throw std::invalid_argument("slam config: keyframe_tracked_ratio must be in (0, 1]");
   if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
@@ -134,6 +136,20 @@ void System::shutdown() {
   if (!impl_ || impl_->shut_down) return;
   impl_->local_mapping.stop();
   impl_->shut_down = true;
+  if (impl_->config.final_ba_iterations > 0) {
+    ScopedStep step(impl_->times, "final_ba");
+    for (const auto& map : impl_->atlas.maps()) {
+      BundleAdjuster ba;
+      {
+        std::lock_guard<std::mutex> lock(map->mutex);
+        if (map->keyframes().size() < 3) continue;
+        ba.collect_global(*map);
+      }
+      ba.solve(5, impl_->config.final_ba_iterations);
+      std::lock_guard<std::mutex> lock(map->mutex);
+      ba.apply(*map);
+    }
+  }
 }
 
 std::vector<StampedPose> System::trajectory() const {

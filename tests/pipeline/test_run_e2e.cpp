@@ -140,6 +140,24 @@ TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
   EXPECT_GE(plain_summary.init_time_s, 0.0);
 }
 
+// The run ends with a BA over the whole map unless the mission turns it off;
+// metrics.json says how many iterations ran and what it took.
+TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
+  const fs::path mission = work_dir() / "no_final_ba.pbtxt";
+  std::ofstream(mission.string()) << "name: \"no_final_ba\"\nslam { final_ba_iterations: 0 }\n";
+  auto off = options(normal_sequence(), "final_ba_off", mission.string());
+  auto on = options(normal_sequence(), "final_ba_default");
+  off.max_frames = on.max_frames = 30;
+  aie::pipeline::run(off);
+  aie::pipeline::run(on);
+  const std::string off_metrics = slurp(fs::path(off.out_dir) / "metrics.json");
+  const std::string on_metrics = slurp(fs::path(on.out_dir) / "metrics.json");
+  EXPECT_NE(off_metrics.find("\"final_ba_iterations\":0"), std::string::npos) << off_metrics;
+  EXPECT_EQ(off_metrics.find("\"final_ba\""), std::string::npos) << off_metrics;
+  EXPECT_NE(on_metrics.find("\"final_ba_iterations\":20"), std::string::npos) << on_metrics;
+  EXPECT_NE(on_metrics.find("\"final_ba\""), std::string::npos) << on_metrics;
+}
+
 // Threaded runs on recorded data wait for local mapping; a mission for a live
 // camera must not (metrics.json says which pacing ran and where the time went).
 TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {

@@ -114,6 +114,7 @@ int main(int argc, char** argv) {
   int revisit = defaults.revisit_keyframes;
   double revisit_distance = defaults.revisit_distance;
   double covered = defaults.keyframe_covered_ratio;
+  int final_ba = defaults.final_ba_iterations;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -132,6 +133,8 @@ int main(int argc, char** argv) {
       "keyframe when fewer than this share of the reference keyframe's points are tracked")(
       "covered", po::value(&covered)->default_value(covered),
       "no keyframe while more than this share of the tracked points are seen by 3 keyframes, one older than the BA window (0: off)")(
+      "final-ba", po::value(&final_ba)->default_value(final_ba),
+      "iterations of a BA over the whole map at the end (0: none)")(
       "revisit", po::value(&revisit)->default_value(revisit),
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
@@ -198,6 +201,7 @@ int main(int argc, char** argv) {
     config.revisit_keyframes = revisit;
     config.revisit_distance = revisit_distance;
     config.keyframe_covered_ratio = covered;
+    config.final_ba_iterations = final_ba;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;

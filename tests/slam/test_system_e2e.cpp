@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "aie/slam/system.hpp"
@@ -212,15 +213,17 @@ struct RevisitRun {
 int keyframes_made(const Stats& s) { return s.keyframes + s.keyframes_culled; }
 
 // Runs once per setting (two tests share the default run).
-const RevisitRun& run_lap_and_revisit(int revisit_keyframes, double covered_ratio) {
-  static std::map<std::pair<int, double>, RevisitRun> runs;
-  const auto key = std::make_pair(revisit_keyframes, covered_ratio);
+const RevisitRun& run_lap_and_revisit(int revisit_keyframes, double covered_ratio,
+                                      int final_ba_iterations = Config{}.final_ba_iterations) {
+  static std::map<std::tuple<int, double, int>, RevisitRun> runs;
+  const auto key = std::make_tuple(revisit_keyframes, covered_ratio, final_ba_iterations);
   if (auto it = runs.find(key); it != runs.end()) return it->second;
   static const Sequence seq = render_circle(kLapFrames + kRevisitFrames, kLapFrames / 20.0);
   Config config;
   config.deterministic = true;
   config.revisit_keyframes = revisit_keyframes;
   config.keyframe_covered_ratio = covered_ratio;
+  config.final_ba_iterations = final_ba_iterations;
   System slam(test::test_camera(), config);
   RevisitRun r;
   for (size_t i = 0; i < seq.images.size(); ++i) {
@@ -281,6 +284,24 @@ TEST(SystemEndToEnd, ACoveredViewMakesNoKeyframe) {
   EXPECT_LE(skip.ate, make.ate * 1.1) << "skip: " << skip.text() << "; make: " << make.text();
 }
 
+// After the revisit the map holds one lap's drift and the points that tie
+// its end to its start: a BA over the whole map at shutdown spreads that
+// drift, and the trajectory, expressed through its keyframes, follows.
+TEST(SystemEndToEnd, AFinalBundleAdjustmentLowersTheRevisitsError) {
+  const Config defaults;
+  ASSERT_GT(defaults.final_ba_iterations, 0);
+  const RevisitRun& refined = run_lap_and_revisit(defaults.revisit_keyframes, defaults.keyframe_covered_ratio);
+  const RevisitRun& left = run_lap_and_revisit(defaults.revisit_keyframes, defaults.keyframe_covered_ratio, 0);
+  expect_whole_run(refined);
+  expect_whole_run(left);
+  std::printf("final BA: %s\nnone:     %s\n", refined.text().c_str(), left.text().c_str());
+  // Same run up to shutdown: the BA moves poses, it adds or removes nothing.
+  EXPECT_EQ(refined.keyframes_at_end, left.keyframes_at_end);
+  EXPECT_EQ(refined.frames_tracked, left.frames_tracked);
+  // Measured: 10.4 against 11.9 mm (0.88x); a BA that does nothing gives 1.0x.
+  EXPECT_LT(refined.ate, 0.95 * left.ate) << "final BA: " << refined.text() << "; none: " << left.text();
+}
+
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
   System slam(test::test_camera(), Config{});
   const cv::Mat blank(480, 640, CV_8U, cv::Scalar(90));
@@ -310,6 +331,7 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
   const std::vector<std::pair<std::string, std::function<void(Config&)>>> bad_values = {
       {"busy_frames_after_keyframe", [](Config& c) { c.busy_frames_after_keyframe = -1; }},  // would wrap to "never"
       {"keyframe_covered_ratio", [](Config& c) { c.keyframe_covered_ratio = 1.5; }},
+      {"final_ba_iterations", [](Config& c) { c.final_ba_iterations = -1; }},
       {"revisit_keyframes", [](Config& c) { c.revisit_keyframes = -1; }},
       {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
       {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},

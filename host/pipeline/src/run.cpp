@@ -89,6 +89,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.min_fast_threshold()) c.min_fast = s.min_fast_threshold();
   if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
   if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
+  if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;
@@ -173,6 +174,9 @@ RunSummary run(const RunOptions& o) {
     }
   }
   if (o.progress && !o.quiet) std::cerr << '\n';
+  // fps counts the frame loop only: the final BA after it is reported apart.
+  const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (o.progress && !o.quiet && cfg.final_ba_iterations > 0) std::cerr << "final BA over the whole map...\n";
   slam.shutdown();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
@@ -206,7 +210,7 @@ RunSummary run(const RunOptions& o) {
   sum.keyframes = stats.keyframes;
   sum.map_points = stats.map_points;
   sum.maps = stats.maps;
-  sum.fps = n / std::max(wall_s, 1e-9);
+  sum.fps = n / std::max(loop_s, 1e-9);
   sum.peak_rss_mb = peak_rss_mb();
   sum.waits_for_local_mapping = cfg.threaded && cfg.wait_for_local_mapping;
   sum.mapping_wait_s = stats.mapping_wait_s;
@@ -233,7 +237,8 @@ RunSummary run(const RunOptions& o) {
       .add("deterministic", cfg.deterministic)
       .add("threaded_mapping", cfg.threaded)
       .add("waits_for_local_mapping", sum.waits_for_local_mapping)
-      .add("local_ba_cut_short", stats.local_ba_aborted);
+      .add("local_ba_cut_short", stats.local_ba_aborted)
+      .add("final_ba_iterations", cfg.final_ba_iterations);
   // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
   // tracking waiting for local mapping).
   JsonObject steps;

@@ -69,6 +69,10 @@ struct Config {
   // cheaper now that revisits let keyframes see earlier passes' points, but
   // cost accuracy (demo loop 2.6 -> 9.0 mm; slam/README.md, "Measured").
   int local_ba_window = 20;
+  // Iterations of a bundle adjustment over every keyframe and point of each
+  // map when the run ends (shutdown()): the trajectory follows the refined
+  // keyframes. 0: the map stays as local mapping left it.
+  int final_ba_iterations = 20;
   // Called by local mapping before each keyframe it takes; tests use it to
   // stand for a slow or loaded machine.
   std::function<void()> before_keyframe_job;

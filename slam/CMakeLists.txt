@@ -24,5 +24,5 @@ if(TARGET aie_camera)
   target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(aie_slam
     PUBLIC aie_camera Eigen3::Eigen opencv_core
-    PRIVATE Ceres::ceres opencv_imgproc opencv_features2d Threads::Threads)
+    PRIVATE Ceres::ceres opencv_imgproc opencv_features2d opencv_calib3d Threads::Threads)
 endif()

@@ -158,6 +158,24 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   EXPECT_NE(on_metrics.find("\"final_ba\""), std::string::npos) << on_metrics;
 }
 
+// The seed-1 pool loop starts over the floor, a plane seen obliquely: two
+// views leave two motions (ambiguous), and the frame before tells them apart
+// once the path curves. Without that third view this sequence initialised at
+// 0.55 s, after seven ambiguous attempts; ORB-SLAM3 starts within 0.1 s.
+TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
+  aie::sim::SimulateOptions sim;
+  sim.out_dir = (work_dir() / "pool_floor").string();
+  sim.condition = "normal";
+  sim.trajectory.frames = 20;
+  sim.seed = 1;
+  aie::sim::simulate_sequence(sim);
+  auto o = options(fs::path(sim.out_dir), "pool_floor");
+  const auto s = aie::pipeline::run(o);
+  EXPECT_GE(s.init_time_s, 0.0);
+  EXPECT_LE(s.init_time_s, 0.15 + 1e-9) << s.metrics_json;
+  EXPECT_GE(s.frames_tracked, 17);
+}
+
 // Threaded runs on recorded data wait for local mapping; a mission for a live
 // camera must not (metrics.json says which pacing ran and where the time went).
 TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {

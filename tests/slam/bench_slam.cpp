@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   po::options_description desc("bench_slam options");
   int synthetic = 0;
   std::string tum, camera_file;
-  bool deterministic = false, quiet = false, no_wait = false;
+  bool deterministic = false, quiet = false, no_wait = false, color = false;
   int features = 1000;
   aie::slam::Config defaults;
   int ba_window = defaults.local_ba_window, ba_iterations = defaults.local_ba_iterations;
@@ -125,6 +125,8 @@ int main(int argc, char** argv) {
       "deterministic", po::bool_switch(&deterministic), "synchronous local mapping, fixed seed")(
       "no-wait", po::bool_switch(&no_wait), "tracking never waits for a busy local mapping (live-camera rules)")(
       "quiet", po::bool_switch(&quiet), "no progress line")(
+      "color", po::bool_switch(&color),
+      "read images in colour and let the SLAM convert them, as aie run does (default: the decoder's gray)")(
       "ba-window", po::value(&ba_window)->default_value(ba_window), "local BA: covisible keyframes optimised")(
       "ba-iterations", po::value(&ba_iterations)->default_value(ba_iterations), "local BA: iterations of the second pass")(
       "busy-queue", po::value(&busy_queue)->default_value(busy_queue),
@@ -208,7 +210,7 @@ int main(int argc, char** argv) {
     std::vector<double> per_frame_ms, per_frame_cpu_ms;
     const auto start = std::chrono::steady_clock::now();
     for (size_t i = 0; i < seq.timestamps.size(); ++i) {
-      cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], cv::IMREAD_GRAYSCALE);
+      cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], color ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
       if (image.empty()) throw std::runtime_error(seq.images[i] + ": cannot read image");
       const auto t0 = std::chrono::steady_clock::now();
       const double cpu0 = thread_cpu_ms();

@@ -124,6 +124,79 @@ TEST(TwoView, NoiseFreeModelsSatisfyTheirConstraints) {
     EXPECT_LT(((H * plane.x1[i].homogeneous()).hnormalized() - plane.x2[i]).norm(), 1e-6);
 }
 
+// A plane seen obliquely from two views (the pool floor from an ROV): both
+// motions of the homography explain every point, so two views cannot choose.
+struct PlaneViews {
+  Scene scene;
+  std::vector<Eigen::Vector2d> x3;  // the same points in a third view
+};
+
+PlaneViews oblique_plane(const Eigen::Matrix3d& R31, const Eigen::Vector3d& t31) {
+  const Eigen::Matrix3d R21 = Eigen::AngleAxisd(0.5 * M_PI / 180.0, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t21(-0.4, 0.04, 0.08);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  PlaneViews v;
+  Scene& s = v.scene;
+  s.K = test_K();
+  while (s.points.size() < 300) {
+    Eigen::Vector3d p(2.0 * u(rng), 1.5 * u(rng), 0);
+    p.z() = 4.0 + 0.8 * p.y();
+    const Eigen::Vector2d a = project(s.K, p), b = project(s.K, R21 * p + t21), c = project(s.K, R31 * p + t31);
+    auto inside = [](const Eigen::Vector2d& x) { return x.x() >= 0 && x.x() <= 640 && x.y() >= 0 && x.y() <= 480; };
+    if (!inside(a) || !inside(b) || !inside(c)) continue;
+    s.points.push_back(p);
+    s.x1.push_back(a);
+    s.x2.push_back(b);
+    v.x3.push_back(c);
+  }
+  return v;
+}
+
+bool is_motion(const TwoViewMotion& m) {
+  const Eigen::Matrix3d R21 = Eigen::AngleAxisd(0.5 * M_PI / 180.0, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  return rotation_error_deg(m.R21, R21) < 0.2 && direction_error_deg(m.t21, Eigen::Vector3d(-0.4, 0.04, 0.08)) < 1.0;
+}
+
+// Half way along the motion and a little aside, as the frame before.
+const Eigen::Matrix3d kR31 = Eigen::AngleAxisd(0.3 * M_PI / 180.0, Eigen::Vector3d(0.1, 1, 0.3).normalized()).toRotationMatrix();
+const Eigen::Vector3d kT31(-0.2, 0.25, 0.04);
+
+TEST(TwoView, APlaneSeenObliquelyLeavesTwoMotions) {
+  const PlaneViews v = oblique_plane(kR31, kT31);
+  const TwoViewResult r = reconstruct_two_view(v.scene.x1, v.scene.x2, v.scene.K, TwoViewParams{});
+  EXPECT_FALSE(r.ok);
+  ASSERT_EQ(r.failure, InitFailure::Ambiguous) << to_string(r.failure);
+  ASSERT_GE(r.ambiguous_motions.size(), 2u);
+  // Both explain the points; exactly one of them is the camera's motion.
+  EXPECT_GT(r.ambiguous_motions[0].triangulated_count, 0.9 * v.scene.points.size());
+  EXPECT_GT(r.ambiguous_motions[1].triangulated_count, 0.75 * r.ambiguous_motions[0].triangulated_count);
+  EXPECT_NE(is_motion(r.ambiguous_motions[0]), is_motion(r.ambiguous_motions[1]));
+}
+
+TEST(TwoView, AThirdViewTellsAPlanesTwoMotionsApart) {
+  const PlaneViews v = oblique_plane(kR31, kT31);
+  const TwoViewResult r = reconstruct_two_view(v.scene.x1, v.scene.x2, v.scene.K, TwoViewParams{});
+  ASSERT_GE(r.ambiguous_motions.size(), 2u) << to_string(r.failure);
+  const std::vector<double> seen(v.x3.size(), 1.0);
+  const ThirdViewChoice choice = choose_by_third_view(r, v.x3, seen, v.scene.K, TwoViewParams{});
+  ASSERT_GE(choice.motion, 0) << "support " << choice.support[0] << " / " << choice.support[1];
+  EXPECT_TRUE(is_motion(r.ambiguous_motions[choice.motion]));
+  EXPECT_GT(choice.support[choice.motion], 0.9 * v.x3.size());
+  EXPECT_LT(choice.support[1 - choice.motion], 0.5 * choice.support[choice.motion]);
+}
+
+TEST(TwoView, AThirdViewWithoutBaselineOrPointsDecidesNothing) {
+  // Camera 1 itself: both motions' points were triangulated from it.
+  const PlaneViews same = oblique_plane(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
+  const TwoViewResult r = reconstruct_two_view(same.scene.x1, same.scene.x2, same.scene.K, TwoViewParams{});
+  ASSERT_GE(r.ambiguous_motions.size(), 2u) << to_string(r.failure);
+  const std::vector<double> seen(same.x3.size(), 1.0), unseen(same.x3.size(), 0.0);
+  EXPECT_EQ(choose_by_third_view(r, same.x3, seen, same.scene.K, TwoViewParams{}).motion, -1);
+  const PlaneViews v = oblique_plane(kR31, kT31);
+  EXPECT_EQ(choose_by_third_view(r, v.x3, unseen, v.scene.K, TwoViewParams{}).motion, -1);
+}
+
 TEST(Triangulation, RecoversAKnownPoint) {
   const Eigen::Matrix3d K = test_K();
   const Eigen::Vector3d X(0.3, -0.2, 4.0);

@@ -7,6 +7,9 @@
 #include <numeric>
 #include <random>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
 namespace aie::slam {
 
 std::optional<Eigen::Vector3d> triangulate(const Eigen::Matrix<double, 3, 4>& P1, const Eigen::Matrix<double, 3, 4>& P2,
@@ -235,6 +238,8 @@ std::vector<Hypothesis> motions_from_homography(const Eigen::Matrix3d& H21, cons
 
 }  // namespace
 
+void set_motion(TwoViewResult& result, const TwoViewMotion& m) { static_cast<TwoViewMotion&>(result) = m; }
+
 TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const std::vector<Eigen::Vector2d>& x2,
                                    const Eigen::Matrix3d& K, const TwoViewParams& params) {
   TwoViewResult result;
@@ -374,8 +379,27 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
       r.failure = InitFailure::LowParallax;
       return r;
     }
+    auto motion = [&](size_t i) {
+      TwoViewMotion m;
+      m.R21 = hypotheses[i].R;
+      m.t21 = hypotheses[i].t;
+      m.points = checks[i].points;
+      m.triangulated = checks[i].good_mask;
+      m.triangulated_count = checks[i].good;
+      m.parallax_deg = checks[i].parallax_deg;
+      return m;
+    };
     if (similar > 1) {
       r.failure = InitFailure::Ambiguous;
+      // Kept for a third view to decide (a plane seen from two views has two
+      // motions that explain it exactly): every motion that passes the
+      // checks on its own, best first.
+      if (best_good >= min_good) {
+        r.ambiguous_motions.push_back(motion(best));
+        for (size_t i = 0; i < checks.size(); ++i)
+          if (static_cast<int>(i) != best && checks[i].good > similar_ratio * best_good)
+            r.ambiguous_motions.push_back(motion(i));
+      }
       return r;
     }
     if (best_good < min_good) {
@@ -383,11 +407,7 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
       return r;
     }
     r.ok = true;
-    r.R21 = hypotheses[best].R;
-    r.t21 = hypotheses[best].t;
-    r.points = chosen.points;
-    r.triangulated = chosen.good_mask;
-    r.triangulated_count = static_cast<int>(std::count(chosen.good_mask.begin(), chosen.good_mask.end(), true));
+    set_motion(r, motion(best));
     return r;
   };
   TwoViewResult primary = recover(use_h);
@@ -398,6 +418,73 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
     if (other.ok) return other;
   }
   return primary;
+}
+
+namespace {
+
+// Inliers of the third view posed by PnP on the motion's points, -1 when it
+// sees too few of them or PnP fails (no evidence either way). The motion
+// that is the scene's own fits it; the twin of a plane seen from two views
+// is a different plane, which no rigid pose maps onto the third image.
+int third_view_support(const TwoViewMotion& motion, const std::vector<Eigen::Vector2d>& x3,
+                       const std::vector<double>& inv_sigma2, const Eigen::Matrix3d& K, int* seen) {
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  std::vector<double> weight;
+  for (size_t i = 0; i < motion.points.size() && i < x3.size(); ++i) {
+    if (!motion.triangulated[i] || !(inv_sigma2[i] > 0)) continue;
+    object.emplace_back(motion.points[i].x(), motion.points[i].y(), motion.points[i].z());
+    image.emplace_back(x3[i].x(), x3[i].y());
+    weight.push_back(inv_sigma2[i]);
+  }
+  *seen = static_cast<int>(object.size());
+  if (object.size() < 20) return -1;
+  cv::Mat Kcv;
+  cv::eigen2cv(K, Kcv);
+  cv::Mat rvec, tvec;
+  try {
+    if (!cv::solvePnP(object, image, Kcv, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) return -1;
+    cv::solvePnPRefineLM(object, image, Kcv, cv::noArray(), rvec, tvec);
+  } catch (const cv::Exception&) {
+    return -1;  // a degenerate point set
+  }
+  cv::Mat Rcv;
+  cv::Rodrigues(rvec, Rcv);
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  cv::cv2eigen(Rcv, R);
+  cv::cv2eigen(tvec, t);
+  int inliers = 0;
+  for (size_t i = 0; i < object.size(); ++i) {
+    const Eigen::Vector3d Xc = R * Eigen::Vector3d(object[i].x, object[i].y, object[i].z) + t;
+    if (Xc.z() <= 0) continue;
+    const Eigen::Vector2d px = (K * Xc).hnormalized();
+    if ((px - Eigen::Vector2d(image[i].x, image[i].y)).squaredNorm() * weight[i] < 5.991) ++inliers;
+  }
+  return inliers;
+}
+
+}  // namespace
+
+ThirdViewChoice choose_by_third_view(const TwoViewResult& result, const std::vector<Eigen::Vector2d>& x3,
+                                     const std::vector<double>& inv_sigma2, const Eigen::Matrix3d& K,
+                                     const TwoViewParams& params) {
+  ThirdViewChoice choice;
+  if (result.ambiguous_motions.size() < 2 || x3.size() != inv_sigma2.size()) return choice;
+  // Shares of each motion's points seen by the third view that fit it: the
+  // twin triangulates fewer points, so raw counts would favour the best.
+  double* share = choice.share;
+  for (int m = 0; m < 2; ++m) {
+    int seen = 0;
+    choice.support[m] = third_view_support(result.ambiguous_motions[m], x3, inv_sigma2, K, &seen);
+    if (choice.support[m] < 0) return choice;  // one candidate cannot be judged: no choice
+    share[m] = static_cast<double>(choice.support[m]) / seen;
+  }
+  const int pick = share[0] >= share[1] ? 0 : 1;
+  if (choice.support[pick] >= params.min_triangulated && share[1 - pick] < kThirdViewRatio * share[pick] &&
+      result.ambiguous_motions[pick].parallax_deg >= params.min_parallax_deg)
+    choice.motion = pick;
+  return choice;
 }
 
 }  // namespace aie::slam

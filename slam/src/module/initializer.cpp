@@ -4,10 +4,12 @@
 
 namespace aie::slam {
 
+
 void MonocularInitializer::set_reference(const Frame& frame) {
   reference_ = frame;
   prev_matched_ = frame.features->undistorted;
   has_reference_ = true;
+  has_previous_ = false;
 }
 
 MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& current, uint64_t seed) {
@@ -31,10 +33,32 @@ MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& 
   params.min_triangulated = config_.init_min_triangulated;
   params.seed = seed;
   TwoViewResult r = reconstruct_two_view(x1, x2, current.camera->K, params);
+  if (r.failure == InitFailure::Ambiguous && r.ambiguous_motions.size() >= 2 && has_previous_) {
+    // The last frame matched to the reference is the third view.
+    std::vector<Eigen::Vector2d> x3(index.size(), Eigen::Vector2d::Zero());
+    std::vector<double> inv_sigma2(index.size(), 0.0);
+    for (size_t k = 0; k < index.size(); ++k) {
+      const int j = previous_matches_[index[k]];
+      if (j < 0) continue;
+      x3[k] = previous_.features->undistorted[j];
+      inv_sigma2[k] = previous_.pyramid->inv_sigma2[previous_.features->keypoints[j].octave];
+    }
+    const ThirdViewChoice choice = choose_by_third_view(r, x3, inv_sigma2, current.camera->K, params);
+    attempt.third_view = choice;
+    if (choice.motion >= 0) {
+      set_motion(r, r.ambiguous_motions[choice.motion]);
+      r.ok = true;
+      r.failure = TwoViewResult{}.failure;
+    }
+  }
+  previous_ = current;
+  previous_matches_ = attempt.matches12;
+  has_previous_ = true;
   attempt.ok = r.ok;
   attempt.failure = r.failure;
   // Re-index the points by reference keypoint.
   TwoViewResult by_keypoint = r;
+  by_keypoint.ambiguous_motions.clear();  // indexed by correspondence, not by keypoint
   by_keypoint.points.assign(attempt.matches12.size(), Eigen::Vector3d::Zero());
   by_keypoint.triangulated.assign(attempt.matches12.size(), false);
   if (r.ok)

@@ -34,11 +34,8 @@ struct TwoViewParams {
   bool try_other_model_when_ambiguous = true;
 };
 
-struct TwoViewResult {
-  bool ok = false;
-  InitFailure failure = InitFailure::TooFewMatches;
-  bool used_homography = false;
-  double score_h = 0, score_f = 0;
+// One motion hypothesis with the points it triangulates.
+struct TwoViewMotion {
   Eigen::Matrix3d R21 = Eigen::Matrix3d::Identity();  // camera 1 -> camera 2
   Eigen::Vector3d t21 = Eigen::Vector3d::Zero();      // unit norm
   std::vector<Eigen::Vector3d> points;  // per correspondence, in camera 1's frame
@@ -46,6 +43,39 @@ struct TwoViewResult {
   int triangulated_count = 0;
   double parallax_deg = 0;
 };
+
+// The motion found (when ok), and why not otherwise.
+struct TwoViewResult : TwoViewMotion {
+  bool ok = false;
+  InitFailure failure = InitFailure::TooFewMatches;
+  bool used_homography = false;
+  double score_h = 0, score_f = 0;
+  // With failure Ambiguous: the motions that each passed every check and
+  // explain the inliers about equally well, best first (empty when the best
+  // itself failed one). Two views of a plane always leave two.
+  std::vector<TwoViewMotion> ambiguous_motions;
+};
+
+// Makes `m` the result's motion (R21, t21, points, counts, parallax).
+void set_motion(TwoViewResult& result, const TwoViewMotion& m);
+
+// Deciding an ambiguous reconstruction with a third view of the same points:
+// x3[i] is correspondence i in it (undistorted pixels) and inv_sigma2[i] its
+// weight, 0 where the third view does not see it. Each of the two best
+// motions' points poses the view by PnP; a motion is chosen when its inliers
+// (chi2 5.991) reach params.min_triangulated, the other's share of inliers
+// (among its points the view sees) is below kThirdViewRatio of its own, and
+// its parallax reaches params.min_parallax_deg. Nothing is chosen when either
+// candidate has fewer than 20 points in the view or PnP fails on it.
+struct ThirdViewChoice {
+  int motion = -1;           // index into ambiguous_motions; -1: undecided
+  int support[2] = {0, 0};   // inliers of ambiguous_motions[0], [1]; -1: too few seen, or PnP failed
+  double share[2] = {0, 0};  // the same over the points of each that the view sees
+};
+constexpr double kThirdViewRatio = 0.75;
+ThirdViewChoice choose_by_third_view(const TwoViewResult& result, const std::vector<Eigen::Vector2d>& x3,
+                                     const std::vector<double>& inv_sigma2, const Eigen::Matrix3d& K,
+                                     const TwoViewParams& params);
 
 // x1[i] <-> x2[i] are undistorted pixel correspondences, K the pinhole matrix.
 TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const std::vector<Eigen::Vector2d>& x2,

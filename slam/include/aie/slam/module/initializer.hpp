@@ -19,7 +19,10 @@ class MonocularInitializer {
   const Frame& reference() const { return reference_; }
   Frame& reference() { return reference_; }
   void set_reference(const Frame& frame);
-  void reset() { has_reference_ = false; }
+  void reset() {
+    has_reference_ = false;
+    has_previous_ = false;
+  }
 
   struct Attempt {
     bool ok = false;
@@ -27,6 +30,7 @@ class MonocularInitializer {
     std::vector<int> matches12;  // reference keypoint -> current keypoint, -1 none
     TwoViewResult geometry;      // points indexed by reference keypoint
     int matches = 0;
+    ThirdViewChoice third_view;  // an ambiguous reconstruction's two best motions in the last frame
   };
   // Matches `current` to the reference and tries to reconstruct.
   Attempt try_initialize(const Frame& current, uint64_t seed);
@@ -36,6 +40,11 @@ class MonocularInitializer {
   bool has_reference_ = false;
   Frame reference_;
   std::vector<Eigen::Vector2d> prev_matched_;
+  // The last frame matched to the reference: the third view that decides
+  // between the motions of an ambiguous two-view reconstruction.
+  bool has_previous_ = false;
+  Frame previous_;
+  std::vector<int> previous_matches_;  // reference keypoint -> previous_'s keypoint, -1 none
 };
 
 }  // namespace aie::slam

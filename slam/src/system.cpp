@@ -22,6 +22,7 @@ Config checked(Config c) {
   if (c.local_ba_window < 1) throw std::invalid_argument("slam config: local_ba_window must be >= 1");
   if (c.local_ba_iterations < 0) throw std::invalid_argument("slam config: local_ba_iterations must be >= 0");
   if (c.final_ba_iterations < 0) throw std::invalid_argument("slam config: final_ba_iterations must be >= 0");
+  if (c.final_ba_max_keyframes < 1) throw std::invalid_argument("slam config: final_ba_max_keyframes must be >= 1");
   if (!(c.keyframe_tracked_ratio > 0 && c.keyframe_tracked_ratio <= 1))
     throw std::invalid_argument("slam config: keyframe_tracked_ratio must be in (0, 1]");
   if (c.busy_keyframe_queue < 0) throw std::invalid_argument("slam config: busy_keyframe_queue must be >= 0");
@@ -76,6 +77,7 @@ struct System::Impl {
   Tracking tracking;
   uint64_t next_frame_id = 0;
   double last_timestamp = -1e300;
+  int final_ba_skipped_maps = 0;
   bool shut_down = false;
 };
 
@@ -143,6 +145,10 @@ void System::shutdown() {
       {
         std::lock_guard<std::mutex> lock(map->mutex);
         if (map->keyframes().size() < 3) continue;
+        if (map->keyframes().size() > static_cast<size_t>(impl_->config.final_ba_max_keyframes)) {
+          ++impl_->final_ba_skipped_maps;
+          continue;
+        }
         ba.collect_global(*map);
       }
       ba.solve(5, impl_->config.final_ba_iterations);
@@ -196,6 +202,7 @@ Stats System::stats() const {
   }
   st.maps = static_cast<int>(impl_->atlas.maps().size());
   st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
+  st.final_ba_skipped_maps = impl_->final_ba_skipped_maps;
   st.step_times_ms = impl_->times.totals();
   if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())
     st.mapping_wait_s = it->second.first / 1000.0;

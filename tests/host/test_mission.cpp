@@ -102,6 +102,10 @@ TEST(Mission, StructuralMistakesAreRefused) {
                 .find("m.pbtxt:2:3: slam.final_ba_iterations = -1 is outside [0, 200]"),
             std::string::npos)
       << error_of("slam {\n  final_ba_iterations: -1\n}\n", &reg);
+  EXPECT_NE(error_of("slam {\n  final_ba_max_keyframes: 2\n}\n", &reg)
+                .find("m.pbtxt:2:3: slam.final_ba_max_keyframes = 2 is outside [3, 1e+06]"),
+            std::string::npos)
+      << error_of("slam {\n  final_ba_max_keyframes: 2\n}\n", &reg);
   EXPECT_NE(error_of("camera: \"nowhere/camera.yaml\"\n", &reg).find("m.pbtxt:1:1: camera: file not found"),
             std::string::npos);
 }

@@ -302,6 +302,23 @@ TEST(SystemEndToEnd, AFinalBundleAdjustmentLowersTheRevisitsError) {
   EXPECT_LT(refined.ate, 0.95 * left.ate) << "final BA: " << refined.text() << "; none: " << left.text();
 }
 
+// A map over final_ba_max_keyframes is left as local mapping made it, and
+// the skip is reported: the same trajectory as with no final BA.
+TEST(SystemEndToEnd, AMapOverTheFinalBaBoundSkipsItAndSaysSo) {
+  Config capped, none;
+  capped.deterministic = none.deterministic = true;
+  capped.final_ba_max_keyframes = 5;
+  none.final_ba_iterations = 0;
+  const RunResult a = run(capped, 60), b = run(none, 60);
+  ASSERT_GT(a.stats.keyframes, 5);
+  EXPECT_EQ(a.stats.final_ba_skipped_maps, 1);
+  EXPECT_EQ(b.stats.final_ba_skipped_maps, 0);
+  EXPECT_EQ(a.stats.step_times_ms.count("final_ba"), 1u);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i)
+    ASSERT_TRUE(a.trajectory[i].T_world_cam.matrix() == b.trajectory[i].T_world_cam.matrix()) << "frame " << i;
+}
+
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
   System slam(test::test_camera(), Config{});
   const cv::Mat blank(480, 640, CV_8U, cv::Scalar(90));
@@ -332,6 +349,7 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
       {"busy_frames_after_keyframe", [](Config& c) { c.busy_frames_after_keyframe = -1; }},  // would wrap to "never"
       {"keyframe_covered_ratio", [](Config& c) { c.keyframe_covered_ratio = 1.5; }},
       {"final_ba_iterations", [](Config& c) { c.final_ba_iterations = -1; }},
+      {"final_ba_max_keyframes", [](Config& c) { c.final_ba_max_keyframes = 0; }},
       {"revisit_keyframes", [](Config& c) { c.revisit_keyframes = -1; }},
       {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
       {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},

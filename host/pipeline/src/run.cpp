@@ -90,6 +90,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
   if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
   if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
+  if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;
@@ -181,6 +182,9 @@ RunSummary run(const RunOptions& o) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   const auto stats = slam.stats();
+  if (stats.final_ba_skipped_maps > 0 && !o.quiet)
+    std::cerr << "final BA skipped for " << stats.final_ba_skipped_maps << " map(s) with more than "
+              << cfg.final_ba_max_keyframes << " keyframes (slam.final_ba_max_keyframes)\n";
   const auto traj = slam.trajectory();
   const auto kf_traj = slam.keyframe_trajectory();
   aie::eval::write_tum(to_trajectory(traj), (out / "trajectory.txt").string());
@@ -238,7 +242,8 @@ RunSummary run(const RunOptions& o) {
       .add("threaded_mapping", cfg.threaded)
       .add("waits_for_local_mapping", sum.waits_for_local_mapping)
       .add("local_ba_cut_short", stats.local_ba_aborted)
-      .add("final_ba_iterations", cfg.final_ba_iterations);
+      .add("final_ba_iterations", cfg.final_ba_iterations)
+      .add("final_ba_skipped_maps", stats.final_ba_skipped_maps);
   // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
   // tracking waiting for local mapping).
   JsonObject steps;

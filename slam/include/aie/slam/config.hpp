@@ -73,6 +73,10 @@ struct Config {
   // map when the run ends (shutdown()): the trajectory follows the refined
   // keyframes. 0: the map stays as local mapping left it.
   int final_ba_iterations = 20;
+  // Maps with more keyframes than this skip the final BA (reported in
+  // Stats::final_ba_skipped_maps): its Ceres problem grows with every
+  // observation (1,557 keyframes, 127k points: 17 s and ~1 GB peak RSS).
+  int final_ba_max_keyframes = 500;
   // Called by local mapping before each keyframe it takes; tests use it to
   // stand for a slow or loaded machine.
   std::function<void()> before_keyframe_job;

@@ -36,6 +36,7 @@ struct Stats {
   int keyframes_culled = 0;
   int map_points_culled = 0;
   int local_ba_aborted = 0;  // local BAs cut short for a waiting keyframe (threaded mode)
+  int final_ba_skipped_maps = 0;  // maps over Config::final_ba_max_keyframes at shutdown
   double mapping_wait_s = 0;  // wall time tracking waited for a busy local mapping (Config::wait_for_local_mapping)
   double init_time_s = -1;  // dataset time from the first frame to the first initialisation; -1: never
   double tracking_duration_s = 0;  // dataset time spent in state Ok

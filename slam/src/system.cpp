@@ -138,6 +138,8 @@ void System::shutdown() {
   if (!impl_ || impl_->shut_down) return;
   impl_->local_mapping.stop();
   impl_->shut_down = true;
+  // One BA over each whole map: local BA never moves the first lap again once
+  // the second re-observes it; trajectory() follows through the keyframes.
   if (impl_->config.final_ba_iterations > 0) {
     ScopedStep step(impl_->times, "final_ba");
     for (const auto& map : impl_->atlas.maps()) {

@@ -4,7 +4,6 @@
 
 namespace aie::slam {
 
-
 void MonocularInitializer::set_reference(const Frame& frame) {
   reference_ = frame;
   prev_matched_ = frame.features->undistorted;

@@ -156,6 +156,16 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   EXPECT_EQ(off_metrics.find("\"final_ba\""), std::string::npos) << off_metrics;
   EXPECT_NE(on_metrics.find("\"final_ba_iterations\":20"), std::string::npos) << on_metrics;
   EXPECT_NE(on_metrics.find("\"final_ba\""), std::string::npos) << on_metrics;
+  EXPECT_NE(on_metrics.find("\"final_ba_skipped_maps\":0"), std::string::npos) << on_metrics;
+  // A bound below the map's keyframes: skipped, and metrics.json says so.
+  const fs::path bounded = work_dir() / "bounded_final_ba.pbtxt";
+  std::ofstream(bounded.string()) << "name: \"bounded_final_ba\"\nslam { final_ba_max_keyframes: 3 }\n";
+  auto skip = options(normal_sequence(), "final_ba_bounded", bounded.string());
+  skip.max_frames = 30;
+  const auto skip_summary = aie::pipeline::run(skip);
+  const std::string skip_metrics = slurp(fs::path(skip.out_dir) / "metrics.json");
+  ASSERT_GT(skip_summary.keyframes, 3) << skip_metrics;
+  EXPECT_NE(skip_metrics.find("\"final_ba_skipped_maps\":1"), std::string::npos) << skip_metrics;
 }
 
 // The seed-1 pool loop starts over the floor, a plane seen obliquely: two

@@ -21,6 +21,12 @@ std::string error_of(const std::string& text, const PluginRegistry* reg = nullpt
   return "";
 }
 
+// The mission `text` is refused with an error containing `expected`.
+void expect_refused(const std::string& text, const std::string& expected, const PluginRegistry& reg) {
+  const std::string error = error_of(text, &reg);
+  EXPECT_NE(error.find(expected), std::string::npos) << "mission:\n" << text << "error: " << error;
+}
+
 PluginRegistry fixtures() { return PluginRegistry::discover({{AIE_FIXTURE_DIR}, false, false}); }
 
 const char* kGood = R"(name: "test"
@@ -83,29 +89,18 @@ TEST(Mission, StructuralMistakesAreRefused) {
   auto reg = fixtures();
   EXPECT_NE(error_of("classifier { plugin: \"test_classifier\" }\n", &reg).find("needs both a classifier and a fusion"),
             std::string::npos);
-  EXPECT_NE(error_of("fixed_plan { stages { step { plugin: \"test_invert\" } } }\n", &reg)
-                .find("m.pbtxt:1:30: fixed_plan.stages[0].step.plugin: 'test_invert' is not one of the mission's enhancers"),
-            std::string::npos)
-      << error_of("fixed_plan { stages { step { plugin: \"test_invert\" } } }\n", &reg);
-  EXPECT_NE(error_of("slam {\n  features: 5\n}\n", &reg).find("m.pbtxt:2:3: slam.features = 5 is outside [100, 20000]"),
-            std::string::npos)
-      << error_of("slam {\n  features: 5\n}\n", &reg);
-  EXPECT_NE(error_of("slam {\n  features: 1000\n  init_feature_factor: 12\n}\n", &reg)
-                .find("m.pbtxt:3:3: slam.init_feature_factor = 12 is outside [1, 8]"),
-            std::string::npos)
-      << error_of("slam {\n  features: 1000\n  init_feature_factor: 12\n}\n", &reg);
-  EXPECT_NE(error_of("slam {\n  init_min_parallax_deg: -1\n}\n", &reg)
-                .find("m.pbtxt:2:3: slam.init_min_parallax_deg = -1 is outside [0.1, 10]"),
-            std::string::npos)
-      << error_of("slam {\n  init_min_parallax_deg: -1\n}\n", &reg);
-  EXPECT_NE(error_of("slam {\n  final_ba_iterations: -1\n}\n", &reg)
-                .find("m.pbtxt:2:3: slam.final_ba_iterations = -1 is outside [0, 200]"),
-            std::string::npos)
-      << error_of("slam {\n  final_ba_iterations: -1\n}\n", &reg);
-  EXPECT_NE(error_of("slam {\n  final_ba_max_keyframes: 2\n}\n", &reg)
-                .find("m.pbtxt:2:3: slam.final_ba_max_keyframes = 2 is outside [3, 1e+06]"),
-            std::string::npos)
-      << error_of("slam {\n  final_ba_max_keyframes: 2\n}\n", &reg);
+  expect_refused("fixed_plan { stages { step { plugin: \"test_invert\" } } }\n",
+                 "m.pbtxt:1:30: fixed_plan.stages[0].step.plugin: 'test_invert' is not one of the mission's enhancers", reg);
+  expect_refused("slam {\n  features: 5\n}\n",
+                 "m.pbtxt:2:3: slam.features = 5 is outside [100, 20000]", reg);
+  expect_refused("slam {\n  features: 1000\n  init_feature_factor: 12\n}\n",
+                 "m.pbtxt:3:3: slam.init_feature_factor = 12 is outside [1, 8]", reg);
+  expect_refused("slam {\n  init_min_parallax_deg: -1\n}\n",
+                 "m.pbtxt:2:3: slam.init_min_parallax_deg = -1 is outside [0.1, 10]", reg);
+  expect_refused("slam {\n  final_ba_iterations: -1\n}\n",
+                 "m.pbtxt:2:3: slam.final_ba_iterations = -1 is outside [0, 200]", reg);
+  expect_refused("slam {\n  final_ba_max_keyframes: 2\n}\n",
+                 "m.pbtxt:2:3: slam.final_ba_max_keyframes = 2 is outside [3, 1e+06]", reg);
   EXPECT_NE(error_of("camera: \"nowhere/camera.yaml\"\n", &reg).find("m.pbtxt:1:1: camera: file not found"),
             std::string::npos);
 }

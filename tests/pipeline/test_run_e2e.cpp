@@ -66,6 +66,13 @@ RunOptions options(const fs::path& dataset, const std::string& out, const std::s
   return o;
 }
 
+// Writes a mission named `name` with the given slam settings; returns its path.
+std::string mission_with_slam(const std::string& name, const std::string& slam) {
+  const fs::path path = work_dir() / (name + ".pbtxt");
+  std::ofstream(path.string()) << "name: \"" << name << "\"\nslam { " << slam << " }\n";
+  return path.string();
+}
+
 }  // namespace
 
 TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
@@ -128,9 +135,8 @@ TEST(RunE2E, TheMissionsInitFeatureFactorReachesTheInitialiser) {
 // A parallax no 20-frame stretch of the loop reaches (10 deg) refuses every
 // two-view attempt for low parallax; the default initialises.
 TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
-  const fs::path mission = work_dir() / "init_parallax.pbtxt";
-  std::ofstream(mission.string()) << "name: \"init_parallax\"\nslam { init_min_parallax_deg: 10 }\n";
-  auto strict = options(normal_sequence(), "parallax10", mission.string());
+  const std::string mission = mission_with_slam("init_parallax", "init_min_parallax_deg: 10");
+  auto strict = options(normal_sequence(), "parallax10", mission);
   auto plain = options(normal_sequence(), "parallax_default");
   strict.max_frames = plain.max_frames = 20;
   const auto strict_summary = aie::pipeline::run(strict);
@@ -143,9 +149,8 @@ TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
 // The run ends with a BA over the whole map unless the mission turns it off;
 // metrics.json says how many iterations ran and what it took.
 TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
-  const fs::path mission = work_dir() / "no_final_ba.pbtxt";
-  std::ofstream(mission.string()) << "name: \"no_final_ba\"\nslam { final_ba_iterations: 0 }\n";
-  auto off = options(normal_sequence(), "final_ba_off", mission.string());
+  const std::string mission = mission_with_slam("no_final_ba", "final_ba_iterations: 0");
+  auto off = options(normal_sequence(), "final_ba_off", mission);
   auto on = options(normal_sequence(), "final_ba_default");
   off.max_frames = on.max_frames = 30;
   aie::pipeline::run(off);
@@ -158,9 +163,8 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   EXPECT_NE(on_metrics.find("\"final_ba\""), std::string::npos) << on_metrics;
   EXPECT_NE(on_metrics.find("\"final_ba_skipped_maps\":0"), std::string::npos) << on_metrics;
   // A bound below the map's keyframes: skipped, and metrics.json says so.
-  const fs::path bounded = work_dir() / "bounded_final_ba.pbtxt";
-  std::ofstream(bounded.string()) << "name: \"bounded_final_ba\"\nslam { final_ba_max_keyframes: 3 }\n";
-  auto skip = options(normal_sequence(), "final_ba_bounded", bounded.string());
+  const std::string bounded = mission_with_slam("bounded_final_ba", "final_ba_max_keyframes: 3");
+  auto skip = options(normal_sequence(), "final_ba_bounded", bounded);
   skip.max_frames = 30;
   const auto skip_summary = aie::pipeline::run(skip);
   const std::string skip_metrics = slurp(fs::path(skip.out_dir) / "metrics.json");
@@ -189,9 +193,8 @@ TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
 // Threaded runs on recorded data wait for local mapping; a mission for a live
 // camera must not (metrics.json says which pacing ran and where the time went).
 TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {
-  const fs::path mission = work_dir() / "live.pbtxt";
-  std::ofstream(mission.string()) << "name: \"live\"\nslam { live_camera: true }\n";
-  auto live = options(normal_sequence(), "live", mission.string());
+  const std::string mission = mission_with_slam("live", "live_camera: true");
+  auto live = options(normal_sequence(), "live", mission);
   auto recorded = options(normal_sequence(), "recorded");
   live.deterministic = recorded.deterministic = false;
   live.max_frames = recorded.max_frames = 40;

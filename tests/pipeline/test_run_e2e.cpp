@@ -34,17 +34,20 @@ fs::path work_dir() {
   return dir.path;
 }
 
+// A short loop in the given water, rendered into the work folder.
+fs::path simulated(const std::string& name, const std::string& condition, int frames, uint64_t seed) {
+  aie::sim::SimulateOptions o;
+  o.out_dir = (work_dir() / name).string();
+  o.condition = condition;
+  o.trajectory.frames = frames;
+  o.seed = seed;
+  aie::sim::simulate_sequence(o);
+  return fs::path(o.out_dir);
+}
+
 // One normal-water loop, rendered once for all tests.
 const fs::path& normal_sequence() {
-  static const fs::path seq = [] {
-    aie::sim::SimulateOptions o;
-    o.out_dir = (work_dir() / "normal").string();
-    o.condition = "normal";
-    o.trajectory.frames = 100;
-    o.seed = 5;
-    aie::sim::simulate_sequence(o);
-    return fs::path(o.out_dir);
-  }();
+  static const fs::path seq = simulated("normal", "normal", 100, 5);
   return seq;
 }
 
@@ -177,17 +180,32 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
 // once the path curves. Without that third view this sequence initialised at
 // 0.55 s, after seven ambiguous attempts; ORB-SLAM3 starts within 0.1 s.
 TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
-  aie::sim::SimulateOptions sim;
-  sim.out_dir = (work_dir() / "pool_floor").string();
-  sim.condition = "normal";
-  sim.trajectory.frames = 20;
-  sim.seed = 1;
-  aie::sim::simulate_sequence(sim);
-  auto o = options(fs::path(sim.out_dir), "pool_floor");
+  auto o = options(simulated("pool_floor", "normal", 20, 1), "pool_floor");
   const auto s = aie::pipeline::run(o);
   EXPECT_GE(s.init_time_s, 0.0);
   EXPECT_LE(s.init_time_s, 0.15 + 1e-9) << s.metrics_json;
   EXPECT_GE(s.frames_tracked, 17);
+}
+
+// In the darkest water level 0's corners are mostly noise, even enhanced:
+// ~50 matches a frame pair, below the 100 needed, so level 0 alone
+// (ORB-SLAM3's rule) did not start until 5.6 s into this loop. Matched over
+// every level, the same pairs give ~500 and the map starts at once.
+TEST(RunE2E, TheDarkestWaterInitialisesFromTheCoarserLevels) {
+  const fs::path darkest = simulated("darkest", "lowlight_C", 30, 1);
+  const fs::path level0_mission = work_dir() / "default_level0.pbtxt";
+  std::ofstream(level0_mission.string())
+      << "name: \"default_level0\"\nclassifier { plugin: \"aquavisnet\" }\nfusion { plugin: \"fusion\" }\n"
+         "enhancers { plugin: \"clahe_sub\" }\nenhancers { plugin: \"dcp_uti\" }\n"
+         "slam { init_feature_factor: 5 init_min_parallax_deg: 1.5 init_all_levels_fallback: false }\n";
+  const auto a = aie::pipeline::run(options(darkest, "darkest_default", "default"));
+  const auto b = aie::pipeline::run(options(darkest, "darkest_level0", level0_mission.string()));
+  EXPECT_GE(a.init_time_s, 0.0) << a.metrics_json;
+  EXPECT_LE(a.init_time_s, 0.5) << a.metrics_json;
+  EXPECT_GE(a.frames_tracked, 25) << a.metrics_json;
+  EXPECT_EQ(a.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << a.metrics_json;
+  EXPECT_LT(b.init_time_s, 0.0) << b.metrics_json;
+  EXPECT_NE(b.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << b.metrics_json;
 }
 
 // Threaded runs on recorded data wait for local mapping; a mission for a live
@@ -314,13 +332,7 @@ TEST(RunE2E, MissingDatasetOrCameraIsAClearError) {
 }
 
 TEST(RunE2E, AdaptiveMissionLabelsFramesAndEnhancesDegradedWater) {
-  aie::sim::SimulateOptions so;
-  so.out_dir = (work_dir() / "dark").string();
-  so.condition = "lowlight_B";
-  so.trajectory.frames = 30;
-  so.seed = 9;
-  aie::sim::simulate_sequence(so);
-  auto o = options(so.out_dir, "dark_default", "default");
+  auto o = options(simulated("dark", "lowlight_B", 30, 9), "dark_default", "default");
   const auto s = aie::pipeline::run(o);
   EXPECT_EQ(s.frames_total, 30);
   EXPECT_EQ(s.enhancement_failures, 0);

@@ -115,6 +115,7 @@ int main(int argc, char** argv) {
   double revisit_distance = defaults.revisit_distance;
   double covered = defaults.keyframe_covered_ratio;
   int final_ba = defaults.final_ba_iterations;
+  bool level0_only = !defaults.init_all_levels_fallback;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -137,6 +138,8 @@ int main(int argc, char** argv) {
       "no keyframe while more than this share of the tracked points are seen by 3 keyframes, one older than the BA window (0: off)")(
       "final-ba", po::value(&final_ba)->default_value(final_ba),
       "iterations of a BA over the whole map at the end (0: none)")(
+      "level0-only", po::bool_switch(&level0_only),
+      "match only pyramid level 0 before initialisation, even when it gives too few matches (ORB-SLAM3's rule)")(
       "revisit", po::value(&revisit)->default_value(revisit),
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
@@ -204,6 +207,7 @@ int main(int argc, char** argv) {
     config.revisit_distance = revisit_distance;
     config.keyframe_covered_ratio = covered;
     config.final_ba_iterations = final_ba;
+    config.init_all_levels_fallback = !level0_only;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;
@@ -249,6 +253,7 @@ int main(int argc, char** argv) {
     for (const auto& [step, t] : stats.step_times_ms)
       std::printf("step %-28s %8.1f ms total %6d calls %7.2f ms/call\n", step.c_str(), t.first, t.second, t.first / std::max(1, t.second));
     for (const auto& [reason, n] : stats.init_failures) std::printf("init_failure %-20s %d\n", reason.c_str(), n);
+    std::printf("init_all_level_attempts %d\n", stats.init_all_level_attempts);
     std::printf("track_ms_median      %.1f wall, %.1f cpu of the tracking thread\n", per_frame_ms[per_frame_ms.size() / 2],
                 per_frame_cpu_ms[per_frame_cpu_ms.size() / 2]);
     std::printf("track_fps            %.1f (track() calls only; wall incl. rendering %.1f s)\n", stats.frames / track_seconds, wall);

@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "aie/slam/data/camera_geometry.hpp"
+#include "aie/slam/data/frame.hpp"
 #include "aie/slam/feature/orb_extractor.hpp"
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "synthetic_scene.hpp"
@@ -105,6 +107,74 @@ TEST(Quadtree, KeepsIsolatedCornersNextToADenseCluster) {
   int isolated = 0;
   for (const auto& kp : kept) isolated += kp.pt.x >= 100.0f;
   EXPECT_GE(isolated, 45);  // strongest-first selection would keep none of them
+}
+
+// A frame as the SLAM core builds one from a gray image (no distortion).
+Frame frame_from(const cv::Mat& gray, const OrbExtractor& extractor, const std::shared_ptr<const CameraGeometry>& camera,
+                 const std::shared_ptr<const ScalePyramid>& pyramid) {
+  auto features = std::make_shared<Features>();
+  extractor.extract(gray, features->keypoints, features->descriptors);
+  for (const auto& kp : features->keypoints) features->undistorted.emplace_back(kp.pt.x, kp.pt.y);
+  features->grid.build(features->undistorted, *camera);
+  Frame f;
+  f.camera = camera;
+  f.pyramid = pyramid;
+  f.features = features;
+  return f;
+}
+
+// Dark water: the room at a twelfth of its brightness with sensor noise, and
+// the same view moved by (4, 3) px with noise of its own. Level 0's corners
+// are mostly noise and few pass the ratio test; the coarser levels, smoothed
+// by the downscaling, repeat, and their matches are right.
+TEST(Matcher, InitialisationMatchesTheCoarserLevelsWhereLevelZeroIsNoise) {
+  const cv::Mat room = room_image();
+  cv::Mat moved;
+  cv::warpAffine(room, moved, cv::Mat_<double>({2, 3}, {1, 0, 4, 0, 1, 3}), room.size(), cv::INTER_LINEAR,
+                 cv::BORDER_REFLECT_101);
+  auto dark = [](const cv::Mat& image, unsigned seed) {
+    cv::Mat f, noise(image.size(), CV_32F);
+    image.convertTo(f, CV_32F, 1.0 / 12.0, 4.0);
+    cv::RNG rng(seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 5.0);
+    cv::Mat out;
+    cv::Mat(f + noise).convertTo(out, CV_8U);
+    return out;
+  };
+  OrbParams params;
+  params.features = 5000;
+  const OrbExtractor extractor(params);
+  const auto camera = std::make_shared<const CameraGeometry>(test::test_camera());
+  const auto pyramid = std::make_shared<const ScalePyramid>(params.levels, params.scale_factor);
+  const Frame a = frame_from(dark(room, 1), extractor, camera, pyramid);
+  const Frame b = frame_from(dark(moved, 2), extractor, camera, pyramid);
+  std::vector<Eigen::Vector2d> prev0 = a.features->undistorted, prev_all = prev0;
+  std::vector<int> m0, m_all;
+  const int level0 = search_for_initialization(a, b, prev0, m0, 100.0);
+  const int all = search_for_initialization(a, b, prev_all, m_all, 100.0, 0.9, true, params.levels - 1);
+  // Right: where the shift puts it, within two sigmas of its level.
+  auto right = [&](const std::vector<int>& m) {
+    int n = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+      if (m[i] < 0) continue;
+      const int level = a.features->keypoints[i].octave;
+      const Eigen::Vector2d shift = b.features->undistorted[m[i]] - a.features->undistorted[i];
+      n += (shift - Eigen::Vector2d(4, 3)).norm() < 2.0 * pyramid->scale[level];
+      EXPECT_LE(std::abs(b.features->keypoints[m[i]].octave - level), 1);
+    }
+    return n;
+  };
+  EXPECT_LT(level0, 100);  // below the initialiser's minimum
+  const int right_all = right(m_all);
+  EXPECT_GE(right_all, 4 * right(m0));
+  EXPECT_GE(right_all, 300);
+  EXPECT_GE(right_all, 0.6 * all);  // a share RANSAC copes with
+  // Level 0 alone: level-0 keypoints only, to level 0.
+  for (size_t i = 0; i < m0.size(); ++i)
+    if (m0[i] >= 0) {
+      EXPECT_EQ(a.features->keypoints[i].octave, 0);
+      EXPECT_EQ(b.features->keypoints[m0[i]].octave, 0);
+    }
 }
 
 TEST(Matcher, RotationConsistencyDropsTheMinority) {

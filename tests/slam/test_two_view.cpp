@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "aie/slam/geometry/two_view.hpp"
@@ -195,6 +196,25 @@ TEST(TwoView, AThirdViewWithoutBaselineOrPointsDecidesNothing) {
   EXPECT_EQ(choose_by_third_view(r, same.x3, seen, same.scene.K, TwoViewParams{}).motion, -1);
   const PlaneViews v = oblique_plane(kR31, kT31);
   EXPECT_EQ(choose_by_third_view(r, v.x3, unseen, v.scene.K, TwoViewParams{}).motion, -1);
+}
+
+// Matches from pyramid level 3 (scale 1.73) are placed to about 1.7 px.
+// Judged as level-0 matches (sigma 1 px) too many fail the models' and the
+// triangulation's checks; weighed by their level they give the motion.
+TEST(TwoView, CoarseLevelMatchesAreJudgedByTheirLevelsSigma) {
+  const Scene s = make_scene(kR21, kT21, false, 1.7, 12);
+  const TwoViewResult as_level0 = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{});
+  const std::vector<double> level3(s.x1.size(), std::pow(1.2, 6));  // sigma^2 = scale^2
+  const TwoViewResult weighed = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{}, level3);
+  ASSERT_TRUE(weighed.ok) << to_string(weighed.failure);
+  EXPECT_LT(rotation_error_deg(weighed.R21, kR21), 1.0);
+  EXPECT_LT(direction_error_deg(weighed.t21, kT21), 5.0);
+  EXPECT_GT(weighed.triangulated_count, 200);
+  EXPECT_LT(as_level0.ok ? as_level0.triangulated_count : 0, 0.8 * weighed.triangulated_count);
+  // A scale per correspondence or none: anything else is refused.
+  const TwoViewResult wrong_size = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{}, {1.0, 1.0});
+  EXPECT_FALSE(wrong_size.ok);
+  EXPECT_EQ(wrong_size.failure, InitFailure::TooFewMatches);
 }
 
 TEST(Triangulation, RecoversAKnownPoint) {

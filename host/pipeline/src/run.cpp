@@ -91,6 +91,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
   if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
   if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
+  if (s.has_init_all_levels_fallback()) c.init_all_levels_fallback = s.init_all_levels_fallback();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;
@@ -252,6 +253,7 @@ RunSummary run(const RunOptions& o) {
   JsonObject failures;
   for (const auto& [reason, count] : stats.init_failures) failures.add(reason, count);
   m.add("init_failures", failures);
+  m.add("init_all_level_attempts", stats.init_all_level_attempts);
   JsonObject labels;
   for (const auto& [label, count] : sum.labels) labels.add(label, count);
   m.add("labels", labels);

@@ -76,16 +76,21 @@ std::vector<int> rotation_consistency_outliers(const std::vector<float>& angle_d
 }
 
 int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eigen::Vector2d>& prev_matched,
-                              std::vector<int>& matches12, double window, double ratio, bool check_orientation) {
+                              std::vector<int>& matches12, double window, double ratio, bool check_orientation,
+                              int max_level) {
   const Features& a = *f1.features;
   const Features& b = *f2.features;
   matches12.assign(a.size(), -1);
   std::vector<int> matched_distance(b.size(), std::numeric_limits<int>::max());
   std::vector<int> matches21(b.size(), -1);
   for (size_t i1 = 0; i1 < a.size(); ++i1) {
-    if (a.keypoints[i1].octave > 0) continue;
+    const int level = a.keypoints[i1].octave;
+    if (level > max_level) continue;
     const Eigen::Vector2d& p = prev_matched[i1];
-    const std::vector<int> candidates = b.grid.query(p.x(), p.y(), window, 0, 0, b.undistorted, b.keypoints);
+    // Level 0 alone: to the same level; over several: to a neighbouring one, as a
+    // corner's scale varies by about one level between frames.
+    const int lo = max_level == 0 ? 0 : std::max(0, level - 1), hi = max_level == 0 ? 0 : level + 1;
+    const std::vector<int> candidates = b.grid.query(p.x(), p.y(), window, lo, hi, b.undistorted, b.keypoints);
     int best = std::numeric_limits<int>::max(), second = best, best_i2 = -1;
     for (int i2 : candidates) {
       const int d = distance_rows(a.descriptors.ptr<uchar>(static_cast<int>(i1)), b.descriptors.ptr<uchar>(i2));

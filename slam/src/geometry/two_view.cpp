@@ -89,7 +89,8 @@ constexpr double kChi2OneDof = 3.841;  // 95%, 1 dof: distance to an epipolar li
 constexpr double kChi2TwoDof = 5.991;  // 95%, 2 dof: point transfer
 
 double score_homography(const Eigen::Matrix3d& H21, const std::vector<Eigen::Vector2d>& x1,
-                        const std::vector<Eigen::Vector2d>& x2, double inv_sigma2, std::vector<bool>& inliers) {
+                        const std::vector<Eigen::Vector2d>& x2, const std::vector<double>& inv_sigma2,
+                        std::vector<bool>& inliers) {
   const Eigen::Matrix3d H12 = H21.inverse();
   double score = 0;
   inliers.assign(x1.size(), false);
@@ -98,8 +99,8 @@ double score_homography(const Eigen::Matrix3d& H21, const std::vector<Eigen::Vec
     const Eigen::Vector3d p2 = H21 * x1[i].homogeneous();
     const Eigen::Vector3d p1 = H12 * x2[i].homogeneous();
     if (std::abs(p2.z()) < 1e-12 || std::abs(p1.z()) < 1e-12) continue;
-    const double chi2_in_2 = (p2.hnormalized() - x2[i]).squaredNorm() * inv_sigma2;
-    const double chi2_in_1 = (p1.hnormalized() - x1[i]).squaredNorm() * inv_sigma2;
+    const double chi2_in_2 = (p2.hnormalized() - x2[i]).squaredNorm() * inv_sigma2[i];
+    const double chi2_in_1 = (p1.hnormalized() - x1[i]).squaredNorm() * inv_sigma2[i];
     if (chi2_in_2 > kChi2TwoDof) in = false; else score += kChi2TwoDof - chi2_in_2;
     if (chi2_in_1 > kChi2TwoDof) in = false; else score += kChi2TwoDof - chi2_in_1;
     inliers[i] = in;
@@ -108,7 +109,8 @@ double score_homography(const Eigen::Matrix3d& H21, const std::vector<Eigen::Vec
 }
 
 double score_fundamental(const Eigen::Matrix3d& F21, const std::vector<Eigen::Vector2d>& x1,
-                         const std::vector<Eigen::Vector2d>& x2, double inv_sigma2, std::vector<bool>& inliers) {
+                         const std::vector<Eigen::Vector2d>& x2, const std::vector<double>& inv_sigma2,
+                         std::vector<bool>& inliers) {
   double score = 0;
   inliers.assign(x1.size(), false);
   for (size_t i = 0; i < x1.size(); ++i) {
@@ -118,7 +120,7 @@ double score_fundamental(const Eigen::Matrix3d& F21, const std::vector<Eigen::Ve
     const double n2 = l2.head<2>().squaredNorm(), n1 = l1.head<2>().squaredNorm();
     if (n2 < 1e-24 || n1 < 1e-24) continue;
     const double e2 = l2.dot(x2[i].homogeneous()), e1 = l1.dot(x1[i].homogeneous());
-    const double chi2_in_2 = e2 * e2 / n2 * inv_sigma2, chi2_in_1 = e1 * e1 / n1 * inv_sigma2;
+    const double chi2_in_2 = e2 * e2 / n2 * inv_sigma2[i], chi2_in_1 = e1 * e1 / n1 * inv_sigma2[i];
     // Same score scale as the homography (2-dof constant) so the two compare.
     if (chi2_in_2 > kChi2OneDof) in = false; else score += kChi2TwoDof - chi2_in_2;
     if (chi2_in_1 > kChi2OneDof) in = false; else score += kChi2TwoDof - chi2_in_1;
@@ -142,7 +144,8 @@ struct CheckResult {
 // Triangulates the inliers for one motion hypothesis; counts points in front of
 // both cameras with small reprojection error.
 CheckResult check_motion(const Hypothesis& h, const std::vector<Eigen::Vector2d>& x1, const std::vector<Eigen::Vector2d>& x2,
-                         const std::vector<bool>& inliers, const Eigen::Matrix3d& K, double max_error2) {
+                         const std::vector<bool>& inliers, const Eigen::Matrix3d& K,
+                         const std::vector<double>& max_error2) {
   CheckResult r;
   r.points.assign(x1.size(), Eigen::Vector3d::Zero());
   r.good_mask.assign(x1.size(), false);
@@ -164,8 +167,8 @@ CheckResult check_motion(const Hypothesis& h, const std::vector<Eigen::Vector2d>
     if (p2.z() <= 0 && cos_par < 0.99998) continue;
     if (p->z() <= 0 || p2.z() <= 0) continue;
     const Eigen::Vector3d q1 = K * *p, q2 = K * p2;
-    if ((q1.hnormalized() - x1[i]).squaredNorm() > max_error2) continue;
-    if ((q2.hnormalized() - x2[i]).squaredNorm() > max_error2) continue;
+    if ((q1.hnormalized() - x1[i]).squaredNorm() > max_error2[i]) continue;
+    if ((q2.hnormalized() - x2[i]).squaredNorm() > max_error2[i]) continue;
     cos_parallax.push_back(cos_par);
     r.points[i] = *p;
     ++r.good;
@@ -241,14 +244,23 @@ std::vector<Hypothesis> motions_from_homography(const Eigen::Matrix3d& H21, cons
 void set_motion(TwoViewResult& result, const TwoViewMotion& m) { static_cast<TwoViewMotion&>(result) = m; }
 
 TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const std::vector<Eigen::Vector2d>& x2,
-                                   const Eigen::Matrix3d& K, const TwoViewParams& params) {
+                                   const Eigen::Matrix3d& K, const TwoViewParams& params,
+                                   const std::vector<double>& sigma_scale2) {
   TwoViewResult result;
   const size_t n = x1.size();
-  if (n < 8 || x2.size() != n) {
+  if (n < 8 || x2.size() != n || (!sigma_scale2.empty() && sigma_scale2.size() != n)) {
     result.failure = InitFailure::TooFewMatches;
     return result;
   }
-  const double inv_sigma2 = 1.0 / (params.sigma * params.sigma);
+  // Per correspondence: 1 / sigma^2 for the model scores, and the bound of the
+  // triangulation's reprojection check (2 sigma). A match off level 0 is as
+  // uncertain as its level is coarse.
+  std::vector<double> inv_sigma2(n), max_error2(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double sigma2 = params.sigma * params.sigma * (sigma_scale2.empty() ? 1.0 : sigma_scale2[i]);
+    inv_sigma2[i] = 1.0 / sigma2;
+    max_error2[i] = 4.0 * sigma2;
+  }
   // The same 8-point samples feed both models (and make the run reproducible).
   std::mt19937_64 rng(params.seed);
   std::vector<size_t> all(n);
@@ -334,7 +346,6 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
     return result;
   }
   const bool use_h = best_h / (best_h + best_f) > params.homography_ratio;
-  const double max_error2 = 4.0 * params.sigma * params.sigma;
   // Motion recovery from one model, checked by triangulating its inliers.
   auto recover = [&](bool homography) {
     TwoViewResult r = result;

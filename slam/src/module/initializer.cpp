@@ -13,25 +13,43 @@ void MonocularInitializer::set_reference(const Frame& frame) {
 
 MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& current, uint64_t seed) {
   Attempt attempt;
+  std::vector<Eigen::Vector2d> prev_all_levels = prev_matched_;
   attempt.matches = search_for_initialization(reference_, current, prev_matched_, attempt.matches12, 100.0);
+  if (attempt.matches < config_.init_min_matches && config_.init_all_levels_fallback) {
+    // Dark or turbid water: the finest level's corners are the noisiest and
+    // repeat least; the coarser levels' are smoothed by the downscaling.
+    std::vector<int> matches12;
+    const int n = search_for_initialization(reference_, current, prev_all_levels, matches12, 100.0, 0.9, true,
+                                            current.pyramid->levels - 1);
+    if (n > attempt.matches) {
+      attempt.matches = n;
+      attempt.matches12 = std::move(matches12);
+      prev_matched_ = std::move(prev_all_levels);
+      attempt.all_levels = true;
+    }
+  }
   if (attempt.matches < config_.init_min_matches) {
     attempt.failure = InitFailure::TooFewMatches;
     return attempt;
   }
   std::vector<Eigen::Vector2d> x1, x2;
   std::vector<int> index;
+  std::vector<double> sigma_scale2;  // the coarser of the two keypoints' levels
   for (size_t i = 0; i < attempt.matches12.size(); ++i) {
-    if (attempt.matches12[i] < 0) continue;
+    const int j = attempt.matches12[i];
+    if (j < 0) continue;
     x1.push_back(reference_.features->undistorted[i]);
-    x2.push_back(current.features->undistorted[attempt.matches12[i]]);
+    x2.push_back(current.features->undistorted[j]);
     index.push_back(static_cast<int>(i));
+    const int level = std::max(reference_.features->keypoints[i].octave, current.features->keypoints[j].octave);
+    sigma_scale2.push_back(current.pyramid->sigma2[level]);
   }
   TwoViewParams params;
   params.ransac_iterations = config_.init_ransac_iterations;
   params.min_parallax_deg = config_.init_min_parallax_deg;
   params.min_triangulated = config_.init_min_triangulated;
   params.seed = seed;
-  TwoViewResult r = reconstruct_two_view(x1, x2, current.camera->K, params);
+  TwoViewResult r = reconstruct_two_view(x1, x2, current.camera->K, params, sigma_scale2);
   if (r.failure == InitFailure::Ambiguous && r.ambiguous_motions.size() >= 2 && has_previous_) {
     // The last frame matched to the reference is the third view.
     std::vector<Eigen::Vector2d> x3(index.size(), Eigen::Vector2d::Zero());

@@ -189,9 +189,13 @@ TrackResult Tracking::initialize(Frame& frame) {
   }
   const uint64_t seed = config_.seed + 7919 * init_attempts_++;
   MonocularInitializer::Attempt attempt = initializer_.try_initialize(frame, seed);
+  if (attempt.all_levels) {
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    ++stats_.init_all_level_attempts;
+  }
   if (std::getenv("AIE_SLAM_DEBUG"))
-    std::fprintf(stderr, "init frame %llu: %d matches, ok %d reason %s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)\n",
-                 (unsigned long long)frame.id, attempt.matches, attempt.ok, to_string(attempt.failure),
+    std::fprintf(stderr, "init frame %llu: %d matches%s, ok %d reason %s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)\n",
+                 (unsigned long long)frame.id, attempt.matches, attempt.all_levels ? " (all levels)" : "", attempt.ok, to_string(attempt.failure),
                  attempt.geometry.used_homography, attempt.geometry.parallax_deg, attempt.geometry.score_h,
                  attempt.geometry.score_f, attempt.third_view.support[0], attempt.third_view.support[1], attempt.third_view.share[0],
                  attempt.third_view.share[1]);

@@ -17,6 +17,9 @@ struct Config {
   int init_feature_factor = 3;     // frames before initialisation get this many times the features
   int init_min_features = 100;     // a frame needs this many keypoints to start
   int init_min_matches = 100;      // matches between the two frames
+  // Below init_min_matches on level 0 (ORB-SLAM's rule), match every pyramid
+  // level: in dark or turbid water the coarser levels' corners repeat better.
+  bool init_all_levels_fallback = true;
   int init_ransac_iterations = 200;
   double init_min_parallax_deg = 1.0;
   int init_min_triangulated = 50;

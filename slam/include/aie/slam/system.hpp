@@ -41,6 +41,7 @@ struct Stats {
   double init_time_s = -1;  // dataset time from the first frame to the first initialisation; -1: never
   double tracking_duration_s = 0;  // dataset time spent in state Ok
   std::map<std::string, int> init_failures;  // by reason (to_string(InitFailure))
+  int init_all_level_attempts = 0;  // two-view attempts matched over every level (Config::init_all_levels_fallback)
   std::map<std::string, std::pair<double, int>> step_times_ms;  // step -> (total wall ms, calls)
 };
 

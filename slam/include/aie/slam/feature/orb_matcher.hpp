@@ -20,10 +20,13 @@ int descriptor_distance(const cv::Mat& a, const cv::Mat& b);  // Hamming, 256 bi
 constexpr int kMatchThresholdLow = 50;
 constexpr int kMatchThresholdHigh = 100;
 
-// Level-0 keypoints of f1 matched to f2 within `window` px of their previous
-// matched position (prev_matched, updated). Returns matches12[i1] = i2 or -1.
+// Keypoints of f1 on levels 0..max_level matched to f2 within `window` px of
+// their previous matched position (prev_matched, updated); level 0 (ORB-SLAM's
+// rule) to level 0 only, otherwise to a level within one. Returns
+// matches12[i1] = i2 or -1.
 int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eigen::Vector2d>& prev_matched,
-                              std::vector<int>& matches12, double window, double ratio = 0.9, bool check_orientation = true);
+                              std::vector<int>& matches12, double window, double ratio = 0.9, bool check_orientation = true,
+                              int max_level = 0);
 
 // Projects the last frame's inlier points with current.T_cw and matches them.
 int search_by_projection(Frame& current, const Frame& last, double radius_px, bool check_orientation = true);

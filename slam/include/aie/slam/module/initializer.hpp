@@ -30,6 +30,7 @@ class MonocularInitializer {
     std::vector<int> matches12;  // reference keypoint -> current keypoint, -1 none
     TwoViewResult geometry;      // points indexed by reference keypoint
     int matches = 0;
+    bool all_levels = false;     // level 0 had too few matches; these are over every level
     ThirdViewChoice third_view;  // an ambiguous reconstruction's two best motions in the last frame
   };
   // Matches `current` to the reference and tries to reconstruct.

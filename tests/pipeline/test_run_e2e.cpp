@@ -157,9 +157,14 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   auto on = options(normal_sequence(), "final_ba_default");
   off.max_frames = on.max_frames = 30;
   aie::pipeline::run(off);
-  aie::pipeline::run(on);
+  const auto on_summary = aie::pipeline::run(on);
   const std::string off_metrics = slurp(fs::path(off.out_dir) / "metrics.json");
   const std::string on_metrics = slurp(fs::path(on.out_dir) / "metrics.json");
+  // fps counts the frame loop; wall_s also holds the final BA after it.
+  const size_t wall_at = on_metrics.find("\"wall_s\":");
+  ASSERT_NE(wall_at, std::string::npos) << on_metrics;
+  const double wall_s = std::stod(on_metrics.substr(wall_at + 9));
+  EXPECT_GT(on_summary.fps * wall_s, on_summary.frames_total * 1.0001) << on_metrics;
   EXPECT_NE(off_metrics.find("\"final_ba_iterations\":0"), std::string::npos) << off_metrics;
   EXPECT_EQ(off_metrics.find("\"final_ba\""), std::string::npos) << off_metrics;
   EXPECT_NE(on_metrics.find("\"final_ba_iterations\":20"), std::string::npos) << on_metrics;

@@ -211,10 +211,8 @@ TEST(TwoView, CoarseLevelMatchesAreJudgedByTheirLevelsSigma) {
   EXPECT_LT(direction_error_deg(weighed.t21, kT21), 5.0);
   EXPECT_GT(weighed.triangulated_count, 200);
   EXPECT_LT(as_level0.ok ? as_level0.triangulated_count : 0, 0.8 * weighed.triangulated_count);
-  // A scale per correspondence or none: anything else is refused.
-  const TwoViewResult wrong_size = reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{}, {1.0, 1.0});
-  EXPECT_FALSE(wrong_size.ok);
-  EXPECT_EQ(wrong_size.failure, InitFailure::TooFewMatches);
+  // A scale per correspondence or none: anything else is a caller's mistake.
+  EXPECT_THROW(reconstruct_two_view(s.x1, s.x2, s.K, TwoViewParams{}, {1.0, 1.0}), std::invalid_argument);
 }
 
 TEST(Triangulation, RecoversAKnownPoint) {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -248,7 +250,10 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
                                    const std::vector<double>& sigma_scale2) {
   TwoViewResult result;
   const size_t n = x1.size();
-  if (n < 8 || x2.size() != n || (!sigma_scale2.empty() && sigma_scale2.size() != n)) {
+  if (!sigma_scale2.empty() && sigma_scale2.size() != n)
+    throw std::invalid_argument("reconstruct_two_view: " + std::to_string(sigma_scale2.size()) +
+                                " sigma scales for " + std::to_string(n) + " correspondences");
+  if (n < 8 || x2.size() != n) {
     result.failure = InitFailure::TooFewMatches;
     return result;
   }

@@ -79,7 +79,8 @@ ThirdViewChoice choose_by_third_view(const TwoViewResult& result, const std::vec
 
 // x1[i] <-> x2[i] are undistorted pixel correspondences, K the pinhole matrix.
 // sigma_scale2[i] scales params.sigma^2 for correspondence i (the pyramid
-// level's scale squared, for matches off level 0); empty: 1 for all.
+// level's scale squared, for matches off level 0); empty: 1 for all. Throws
+// std::invalid_argument when it is neither empty nor one per correspondence.
 TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const std::vector<Eigen::Vector2d>& x2,
                                    const Eigen::Matrix3d& K, const TwoViewParams& params,
                                    const std::vector<double>& sigma_scale2 = {});

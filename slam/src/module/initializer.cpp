@@ -11,16 +11,24 @@ void MonocularInitializer::set_reference(const Frame& frame) {
   has_previous_ = false;
 }
 
+namespace {
+constexpr double kSearchWindowPx = 100.0;  // around each keypoint's last matched position (ORB-SLAM's)
+constexpr double kRatio = 0.9;
+}  // namespace
+
 MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& current, uint64_t seed) {
   Attempt attempt;
-  std::vector<Eigen::Vector2d> prev_all_levels = prev_matched_;
-  attempt.matches = search_for_initialization(reference_, current, prev_matched_, attempt.matches12, 100.0);
+  // The level-0 search moves prev_matched_; the fallback starts from where it was.
+  std::vector<Eigen::Vector2d> prev_all_levels;
+  if (config_.init_all_levels_fallback) prev_all_levels = prev_matched_;
+  attempt.matches =
+      search_for_initialization(reference_, current, prev_matched_, attempt.matches12, kSearchWindowPx, kRatio);
   if (attempt.matches < config_.init_min_matches && config_.init_all_levels_fallback) {
     // Dark or turbid water: the finest level's corners are the noisiest and
     // repeat least; the coarser levels' are smoothed by the downscaling.
     std::vector<int> matches12;
-    const int n = search_for_initialization(reference_, current, prev_all_levels, matches12, 100.0, 0.9, true,
-                                            current.pyramid->levels - 1);
+    const int n = search_for_initialization(reference_, current, prev_all_levels, matches12, kSearchWindowPx, kRatio,
+                                            true, current.pyramid->levels - 1);
     if (n > attempt.matches) {
       attempt.matches = n;
       attempt.matches12 = std::move(matches12);

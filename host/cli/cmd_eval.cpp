@@ -1,5 +1,6 @@
 // aie eval: ATE / RPE / coverage of an estimated trajectory against ground
 // truth, with evo's definitions (TUM, KITTI or EuRoC CSV files).
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -81,6 +82,8 @@ int run_eval(int argc, char** argv) {
       std::printf("matched %zu of %zu estimate / %zu ground-truth poses, coverage %.1f%%, %s alignment, scale %.6g\n",
                   r.matched, r.estimate_poses, r.groundtruth_poses, 100 * r.coverage,
                   aie::eval::alignment_name(o.align), r.scale);
+      if (std::isfinite(r.scale_drift))
+        std::printf("scale drift %.3f (the last third's size over the first third's; 1: none)\n", r.scale_drift);
       std::printf("%-18s %10s %10s %10s %10s %10s %10s\n", "", "rms", "mean", "median", "std", "min", "max");
       const auto row = [](const char* name, const aie::eval::ErrorStats& s) {
         std::printf("%-18s %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f\n", name, s.rms, s.mean, s.median, s.std, s.min,

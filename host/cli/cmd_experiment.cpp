@@ -2,6 +2,7 @@
 // condition x every mission, one row each: initialisation, tracked share,
 // keyframes, map points, ATE; a Markdown table (the README's results) and JSON.
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -51,8 +52,9 @@ int run_experiment(int argc, char** argv) {
   try {
     fs::create_directories(out);
     std::ostringstream md;
-    md << "| condition | mission | init (s) | tracked | keyframes | map points | ATE RMS (mm) | ATE / distance | fps |\n"
-       << "|---|---|---|---|---|---|---|---|---|\n";
+    md << "| condition | mission | init (s) | tracked | keyframes | map points | ATE RMS (mm) | ATE / distance | scale drift "
+          "| fps |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|\n";
     std::vector<std::string> records;
     for (const auto& cond : conditions) {
       aie::sim::SimulateOptions so;
@@ -83,6 +85,10 @@ int run_experiment(int argc, char** argv) {
              << 100.0 * s.ate.ate.rms / std::max(s.distance_travelled_m, 1e-9) << "% | ";
         else
           md << "— | — | ";
+        if (s.has_ate && std::isfinite(s.ate.scale_drift))
+          md << std::setprecision(2) << s.ate.scale_drift << " | ";
+        else
+          md << "— | ";
         md << std::setprecision(1) << s.fps << " |\n";
         records.push_back("{\"condition\":" + aie::host::json_escape(cond) + ",\"run\":" + s.metrics_json + "}");
       }

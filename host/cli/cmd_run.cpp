@@ -1,4 +1,5 @@
 // aie run: a mission over a dataset — enhancement chain, SLAM, outputs.
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 
@@ -71,6 +72,12 @@ int run_run(int argc, char** argv) {
                   << " m (Sim(3)-aligned, " << s.ate.matched << " poses; "
                   << (s.distance_travelled_m > 0 ? 100.0 * s.ate.ate.rms / s.distance_travelled_m : 0.0)
                   << "% of " << s.distance_travelled_m << " m travelled)\n";
+      if (s.has_ate && std::isfinite(s.ate.scale_drift))
+        std::cout << std::setprecision(3) << "scale drift " << s.ate.scale_drift
+                  << " (the last third's size over the first third's; 1: none)\n";
+      if (s.has_init_error)
+        std::cout << std::setprecision(2) << "first two keyframes against the truth: rotation "
+                  << s.init_error.rotation_deg << " deg, direction " << s.init_error.direction_deg << " deg\n";
       std::cout << "outputs in " << o.out_dir << ": trajectory.txt keyframes.txt map.ply frames.csv metrics.json\n";
     }
     return 0;

@@ -131,6 +131,68 @@ TEST(Eval, RpeMeasuresAKnownDrift) {
   EXPECT_EQ(r10.rpe_trans.count, 19u);
 }
 
+TEST(Eval, ScaleDriftMeasuresAShrinkingEstimate) {
+  const Trajectory gt = make_groundtruth(600);
+  // A similarity of the truth keeps its scale: no drift, however it is scaled.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix();
+  EXPECT_NEAR(evaluate(transformed(gt, 0.2, R, Eigen::Vector3d(1, 2, 3)), gt, {}).scale_drift, 1.0, 1e-9);
+  // Monocular scale collapse: every step of the estimate is the true step times
+  // a factor that falls from 1 to 0.1 along the run.
+  Trajectory est = gt;
+  const double n = static_cast<double>(gt.size() - 1);
+  for (size_t i = 1; i < gt.size(); ++i) {
+    const double f = 1.0 - 0.9 * static_cast<double>(i) / n;
+    est.poses[i].t = est.poses[i - 1].t + f * (gt.poses[i].t - gt.poses[i - 1].t);
+  }
+  const EvalResult r = evaluate(est, gt, {});
+  // Thirds average the factor: about 0.85 for the first, 0.25 for the last.
+  EXPECT_GT(r.scale_drift, 0.2);
+  EXPECT_LT(r.scale_drift, 0.45);
+  // Growing instead of shrinking reads above 1.
+  Trajectory grow = gt;
+  for (size_t i = 1; i < gt.size(); ++i) {
+    const double f = 1.0 + 2.0 * static_cast<double>(i) / n;
+    grow.poses[i].t = grow.poses[i - 1].t + f * (gt.poses[i].t - gt.poses[i - 1].t);
+  }
+  EXPECT_GT(evaluate(grow, gt, {}).scale_drift, 1.8);
+  // Too few poses for thirds: unknown, and null in the JSON.
+  Trajectory few;
+  few.poses.assign(gt.poses.begin(), gt.poses.begin() + 5);
+  const EvalResult rf = evaluate(few, gt, {});
+  EXPECT_TRUE(std::isnan(rf.scale_drift));
+  EXPECT_NE(to_json(rf).find("\"scale_drift\": null"), std::string::npos);
+  EXPECT_NE(to_json(r).find("\"scale_drift\": 0."), std::string::npos);
+}
+
+TEST(Eval, RelativeMotionErrorIgnoresFrameAndScaleButNotDirection) {
+  const Trajectory gt = make_groundtruth(100);
+  const double t1 = gt.poses[10].timestamp, t2 = gt.poses[40].timestamp;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix();
+  const MotionError same = relative_motion_error(transformed(gt, 0.05, R, Eigen::Vector3d(4, 4, 4)), gt, t1, t2);
+  EXPECT_LT(same.rotation_deg, 1e-6);
+  EXPECT_LT(same.direction_deg, 1e-5);
+  // The second camera put on the other side of the first: the translation is
+  // reversed (180 deg) and the rotation is untouched.
+  Trajectory flipped = gt;
+  StampedPose& p2 = flipped.poses[40];
+  p2.t = gt.poses[10].t - (gt.poses[40].t - gt.poses[10].t);
+  const MotionError f = relative_motion_error(flipped, gt, t1, t2);
+  EXPECT_NEAR(f.direction_deg, 180.0, 1e-6);
+  EXPECT_LT(f.rotation_deg, 1e-6);
+  // A known extra rotation of the second camera is reported as it is.
+  Trajectory turned = gt;
+  turned.poses[40].q = Eigen::Quaterniond(gt.poses[40].q.toRotationMatrix() *
+                                          Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix());
+  EXPECT_NEAR(relative_motion_error(turned, gt, t1, t2).rotation_deg, 3.0, 1e-6);
+  // A time without a pose is the caller's mistake, named.
+  try {
+    relative_motion_error(gt, gt, t1, 1e6);
+    FAIL() << "no pose at t = 1e6";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no pose within"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Eval, AssociatesByTimestampAndReportsCoverage) {
   const Trajectory gt = make_groundtruth(300);
   Trajectory est;

@@ -87,6 +87,11 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   EXPECT_GE(s.frames_tracked, 85);
   ASSERT_TRUE(s.has_ate);
   EXPECT_LT(s.ate.ate.rms, 0.01 * s.distance_travelled_m) << "ATE RMS " << s.ate.ate.rms;
+  // Clear water: the scale holds and the two-view start is close to the truth.
+  EXPECT_NEAR(s.ate.scale_drift, 1.0, 0.2);
+  ASSERT_TRUE(s.has_init_error);
+  EXPECT_LT(s.init_error.rotation_deg, 0.5);
+  EXPECT_LT(s.init_error.direction_deg, 5.0);
 
   const fs::path out(o.out_dir);
   for (const char* f : {"trajectory.txt", "keyframes.txt", "metrics.json", "frames.csv", "map.ply"})
@@ -98,7 +103,8 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   const std::string metrics = slurp(out / "metrics.json");
   for (const char* key : {"\"frames_total\":100", "\"frames_tracked\":", "\"init_time_s\":", "\"tracking_duration_s\":",
                           "\"keyframes\":", "\"map_points\":", "\"maps\":1", "\"fps\":", "\"peak_rss_mb\":",
-                          "\"ate_rms\":", "\"ate_mean\":"})
+                          "\"ate_rms\":", "\"ate_mean\":", "\"scale_drift\":", "\"init_rotation_error_deg\":",
+                          "\"init_direction_error_deg\":"})
     EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
   // frames.csv: a header and one row per frame.
   std::ifstream csv((out / "frames.csv").string());

@@ -45,6 +45,19 @@ void json_stats(std::ostream& o, const std::string& prefix, const std::string& s
     << prefix << "max" << suffix << "\": " << s.max << ", ";
 }
 
+// Sim(3) scale that maps est[first, last) onto gt[first, last) (Umeyama), NaN
+// when the window is too short or does not move.
+double window_scale(const Eigen::Matrix3Xd& est, const Eigen::Matrix3Xd& gt, long first, long last) {
+  const long n = last - first;
+  if (n < 3) return std::nan("");
+  const Eigen::Matrix3Xd a = est.middleCols(first, n), b = gt.middleCols(first, n);
+  const Eigen::Vector3d ca = a.rowwise().mean(), cb = b.rowwise().mean();
+  if ((a.colwise() - ca).squaredNorm() <= 0 || (b.colwise() - cb).squaredNorm() <= 0) return std::nan("");
+  const Eigen::Matrix4d S = Eigen::umeyama(a, b, true);
+  const double s = std::cbrt(S.block<3, 3>(0, 0).determinant());
+  return s > 0 && std::isfinite(s) ? s : std::nan("");
+}
+
 }  // namespace
 
 Alignment parse_alignment(const std::string& n) {
@@ -134,6 +147,12 @@ EvalResult evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptio
   const Eigen::Vector3d t = S.block<3, 1>(0, 3);
   r.alignment = S;
   r.scale = scale;
+  {
+    const long third = static_cast<long>(n / 3);
+    const double s_first = window_scale(src, dst, 0, third);
+    const double s_last = window_scale(src, dst, static_cast<long>(n) - third, static_cast<long>(n));
+    r.scale_drift = s_first / s_last;  // the estimate's size is 1 / its scale
+  }
 
   // ATE (translation part), evo's APE.
   std::vector<Eigen::Isometry3d> P(n), Q(n);  // aligned estimate, ground truth
@@ -198,6 +217,27 @@ EvalResult evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptio
   return r;
 }
 
+MotionError relative_motion_error(const Trajectory& est, const Trajectory& gt, double t1, double t2, double max_dt) {
+  auto pose_at = [&](const Trajectory& tr, double ts, const char* which) {
+    const long i = nearest(tr, ts, max_dt);
+    if (i < 0) {
+      std::ostringstream m;
+      m << "relative_motion_error: the " << which << " has no pose within " << max_dt << " s of t = " << ts;
+      throw std::invalid_argument(m.str());
+    }
+    return tr.poses[static_cast<size_t>(i)].matrix();
+  };
+  const Eigen::Isometry3d E = pose_at(est, t1, "estimate").inverse() * pose_at(est, t2, "estimate");
+  const Eigen::Isometry3d G = pose_at(gt, t1, "ground truth").inverse() * pose_at(gt, t2, "ground truth");
+  if (!(E.translation().norm() > 0) || !(G.translation().norm() > 0))
+    throw std::invalid_argument("relative_motion_error: no translation between the two times");
+  MotionError e;
+  e.rotation_deg = rotation_angle_deg(G.linear().transpose() * E.linear());
+  const double c = E.translation().normalized().dot(G.translation().normalized());
+  e.direction_deg = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / 3.141592653589793;
+  return e;
+}
+
 std::string to_json(const EvalResult& r) {
   std::ostringstream o;
   o << std::setprecision(10) << "{";
@@ -208,7 +248,12 @@ std::string to_json(const EvalResult& r) {
                      : r.options.rpe_unit == DeltaUnit::meters ? "m" : "s";
   o << "\"rpe_pairs\": " << r.rpe_trans.count << ", \"matched\": " << r.matched << ", \"estimate_poses\": "
     << r.estimate_poses << ", \"groundtruth_poses\": " << r.groundtruth_poses << ", \"coverage\": " << r.coverage
-    << ", \"coverage_gap\": " << r.coverage_gap << ", \"scale\": " << r.scale << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
+    << ", \"coverage_gap\": " << r.coverage_gap << ", \"scale\": " << r.scale << ", \"scale_drift\": ";
+  if (std::isfinite(r.scale_drift))
+    o << r.scale_drift;
+  else
+    o << "null";
+  o << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
     << r.options.max_dt << ", \"rpe_delta\": " << r.options.rpe_delta << ", \"rpe_unit\": \"" << unit << "\"}";
   return o.str();
 }

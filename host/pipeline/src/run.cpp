@@ -278,7 +278,21 @@ RunSummary run(const RunOptions& o) {
                sum.distance_travelled_m > 0 ? 100.0 * sum.ate.ate.rms / sum.distance_travelled_m : 0.0)
           .add("ate_matched", static_cast<unsigned long>(sum.ate.matched))
           .add("ate_coverage", sum.ate.coverage)
+          .add("scale_drift", sum.ate.scale_drift)  // null when NaN
           .add("ate_map", static_cast<long long>(main_map));
+      // A wrong or imprecise two-view start bends all that follows: say how
+      // far it was from the truth.
+      const auto kfs = to_trajectory(kf_traj, main_map);
+      if (kfs.size() >= 2) {
+        try {
+          sum.init_error = aie::eval::relative_motion_error(kfs, gt, kfs.poses[0].timestamp, kfs.poses[1].timestamp);
+          sum.has_init_error = true;
+          m.add("init_rotation_error_deg", sum.init_error.rotation_deg)
+              .add("init_direction_error_deg", sum.init_error.direction_deg);
+        } catch (const std::invalid_argument&) {
+          // the ground truth does not cover the first keyframes: no figure
+        }
+      }
     } catch (const std::exception& e) {
       std::cerr << "aie run: no ATE: " << e.what() << '\n';
       m.raw("ate_rms", "null").add("ate_error", e.what());

@@ -47,6 +47,11 @@ struct EvalResult {
   double coverage = 0;
   double coverage_gap = 0;  // the gap limit used (s)
   double scale = 1;                                   // of the alignment
+  // Monocular scale drift: the size of the estimate's last third against its
+  // first third (each third of the matched poses aligned on its own with
+  // Umeyama sim3): 1 when the scale holds, 0.1 when the map shrank tenfold.
+  // NaN when a third has fewer than 3 poses or does not move.
+  double scale_drift = 0;
   Eigen::Matrix4d alignment = Eigen::Matrix4d::Identity();  // applied to the estimate
   EvalOptions options;
   // Per matched pair (for plots): time, ground-truth and aligned estimate positions, error.
@@ -59,9 +64,21 @@ struct EvalResult {
 // alignment is not enough either: Umeyama needs 3 non-collinear points).
 EvalResult evaluate(const Trajectory& estimate, const Trajectory& groundtruth, const EvalOptions& options);
 
+// How far the estimate's motion between times t1 and t2 (e.g. the first two
+// keyframes: the two-view initialisation) is from the ground truth's, free of
+// the estimate's frame and scale: the angle of the relative rotation's error,
+// and the angle between the two translation directions (in the first camera).
+struct MotionError {
+  double rotation_deg = 0, direction_deg = 0;
+};
+// Throws std::invalid_argument when a time has no pose within max_dt in either
+// trajectory, or either trajectory does not move between them.
+MotionError relative_motion_error(const Trajectory& estimate, const Trajectory& groundtruth, double t1, double t2,
+                                  double max_dt = 0.02);
+
 // One JSON object: ate_rms, ate_mean, ate_median, ate_std, ate_min, ate_max,
 // rpe_trans_*, rpe_rot_*_deg, matched, estimate_poses, groundtruth_poses,
-// coverage, coverage_gap, scale, align, max_dt, rpe_delta, rpe_unit.
+// coverage, coverage_gap, scale, scale_drift (null when NaN), align, max_dt, rpe_delta, rpe_unit.
 std::string to_json(const EvalResult& result);
 
 // Draws top and side views of both trajectories and the error over time.

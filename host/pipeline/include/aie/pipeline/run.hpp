@@ -43,6 +43,10 @@ struct RunSummary {
   bool has_ate = false;
   aie::eval::EvalResult ate;  // of the largest map, when the dataset has ground truth
   double distance_travelled_m = 0;  // along the ground truth
+  // The main map's first two keyframes (its two-view start) against the
+  // ground truth, when both are known (eval::relative_motion_error).
+  bool has_init_error = false;
+  aie::eval::MotionError init_error;
   std::map<std::string, int> labels;  // frames per classifier label
 };
 

@@ -43,8 +43,9 @@ struct RunSummary {
   bool has_ate = false;
   aie::eval::EvalResult ate;  // of the largest map, when the dataset has ground truth
   double distance_travelled_m = 0;  // along the ground truth
-  // The main map's first two keyframes (its two-view start) against the
-  // ground truth, when both are known (eval::relative_motion_error).
+  // The main map's first two keyframes against the ground truth, when both
+  // are known (eval::relative_motion_error): the two-view start, unless
+  // keyframe culling has removed its second keyframe.
   bool has_init_error = false;
   aie::eval::MotionError init_error;
   std::map<std::string, int> labels;  // frames per classifier label

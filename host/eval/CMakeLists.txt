@@ -2,5 +2,5 @@
 # coverage) with evo's definitions, plus result plots.
 add_library(aie_eval src/trajectory.cpp src/evaluate.cpp src/plot.cpp)
 target_include_directories(aie_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(aie_eval PUBLIC Eigen3::Eigen PRIVATE ${OpenCV_LIBS})
+target_link_libraries(aie_eval PUBLIC Eigen3::Eigen PRIVATE aie_json ${OpenCV_LIBS})
 target_include_directories(aie_eval PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -184,6 +184,8 @@ TEST(Eval, RelativeMotionErrorIgnoresFrameAndScaleButNotDirection) {
   turned.poses[40].q = Eigen::Quaterniond(gt.poses[40].q.toRotationMatrix() *
                                           Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix());
   EXPECT_NEAR(relative_motion_error(turned, gt, t1, t2).rotation_deg, 3.0, 1e-6);
+  // No motion between the two times has no direction: refused, not 0 or NaN.
+  EXPECT_THROW(relative_motion_error(gt, gt, t1, t1), std::invalid_argument);
   // A time without a pose is the caller's mistake, named.
   try {
     relative_motion_error(gt, gt, t1, 1e6);

@@ -9,14 +9,15 @@ if(TARGET aie_pipeline)
 endif()
 
 # The CLI fronts of the pipeline: a results table from a tiny experiment
-# (the row must show an initialised, tracking run), and a clear error for a
+# (the row must show an initialised, tracking run with its scale drift), and a clear error for a
 # dataset that is not there.
 if(TARGET aie_pipeline)
   add_test(NAME pipeline.experiment_table
     COMMAND aie experiment --conditions normal --missions baseline --frames 40 --seed 2 --quiet
             --out ${CMAKE_CURRENT_BINARY_DIR}/experiment_smoke)
   set_tests_properties(pipeline.experiment_table PROPERTIES LABELS e2e TIMEOUT 300
-    PASS_REGULAR_EXPRESSION "\\| normal \\| baseline \\| [0-9.]+ \\| [0-9.]+% \\| [0-9]+ \\| [0-9]+ \\| [0-9.]+ \\|")
+    # init, tracked, keyframes, map points, ATE, ATE / distance, scale drift, fps
+    PASS_REGULAR_EXPRESSION "\\| normal \\| baseline \\| [0-9.]+ \\| [0-9.]+% \\| [0-9]+ \\| [0-9]+ \\| [0-9.]+ \\| [0-9.]+% \\| [0-9.]+ \\| [0-9.]+ \\|")
   add_test(NAME pipeline.run_missing_dataset
     COMMAND aie run --mission baseline --dataset ${CMAKE_CURRENT_BINARY_DIR}/no_such_sequence --out ${CMAKE_CURRENT_BINARY_DIR}/unused)
   set_tests_properties(pipeline.run_missing_dataset PROPERTIES LABELS unit

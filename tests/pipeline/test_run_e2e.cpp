@@ -298,6 +298,33 @@ TEST(RunE2E, ABrokenGroundTruthCostsTheAteNotTheOutputs) {
   EXPECT_NE(metrics.find("groundtruth.txt:2"), std::string::npos) << metrics;
 }
 
+TEST(RunE2E, GroundTruthThatStartsLateGivesTheAteButSaysWhyTheStartIsNotJudged) {
+  // Ground truth from 0.5 s on (as when a motion-capture system picks the
+  // vehicle up late): the first keyframes, at 0.15 s or earlier, have none.
+  const fs::path seq = work_dir() / "late_gt";
+  fs::create_directories(seq / "rgb");
+  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
+  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
+    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  std::ifstream in((normal_sequence() / "groundtruth.txt").string());
+  std::ofstream gt((seq / "groundtruth.txt").string());
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#' && std::stod(line) >= 0.5) gt << line << '\n';
+  gt.close();
+  auto o = options(seq, "late_gt_run");
+  o.max_frames = 40;
+  const auto s = aie::pipeline::run(o);
+  ASSERT_GE(s.init_time_s, 0.0);
+  ASSERT_LT(s.init_time_s, 0.5);
+  EXPECT_TRUE(s.has_ate);
+  EXPECT_FALSE(s.has_init_error);
+  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
+  EXPECT_NE(metrics.find("\"init_rotation_error_deg\":null"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("\"init_error_reason\":\"relative_motion_error: the ground truth has no pose within"),
+            std::string::npos)
+      << metrics;
+}
+
 TEST(RunE2E, ASequenceThatNeverInitialisesEndsWithAReport) {
   const fs::path seq = work_dir() / "blank";
   fs::create_directories(seq);

@@ -1,5 +1,7 @@
 #include "aie/eval/evaluate.hpp"
 
+#include "aie/host/json.hpp"
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
@@ -248,12 +250,8 @@ std::string to_json(const EvalResult& r) {
                      : r.options.rpe_unit == DeltaUnit::meters ? "m" : "s";
   o << "\"rpe_pairs\": " << r.rpe_trans.count << ", \"matched\": " << r.matched << ", \"estimate_poses\": "
     << r.estimate_poses << ", \"groundtruth_poses\": " << r.groundtruth_poses << ", \"coverage\": " << r.coverage
-    << ", \"coverage_gap\": " << r.coverage_gap << ", \"scale\": " << r.scale << ", \"scale_drift\": ";
-  if (std::isfinite(r.scale_drift))
-    o << r.scale_drift;
-  else
-    o << "null";
-  o << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
+    << ", \"coverage_gap\": " << r.coverage_gap << ", \"scale\": " << r.scale
+    << ", \"scale_drift\": " << aie::host::json_number(r.scale_drift) << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
     << r.options.max_dt << ", \"rpe_delta\": " << r.options.rpe_delta << ", \"rpe_unit\": \"" << unit << "\"}";
   return o.str();
 }

@@ -289,8 +289,11 @@ RunSummary run(const RunOptions& o) {
           sum.has_init_error = true;
           m.add("init_rotation_error_deg", sum.init_error.rotation_deg)
               .add("init_direction_error_deg", sum.init_error.direction_deg);
-        } catch (const std::invalid_argument&) {
-          // the ground truth does not cover the first keyframes: no figure
+        } catch (const std::invalid_argument& e) {
+          // The ground truth does not cover the first keyframes: no figure, and why.
+          m.raw("init_rotation_error_deg", "null")
+              .raw("init_direction_error_deg", "null")
+              .add("init_error_reason", e.what());
         }
       }
     } catch (const std::exception& e) {

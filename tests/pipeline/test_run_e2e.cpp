@@ -51,6 +51,16 @@ const fs::path& normal_sequence() {
   return seq;
 }
 
+// The normal loop's images and camera under `name`, without its ground truth.
+fs::path copy_without_groundtruth(const std::string& name) {
+  const fs::path seq = work_dir() / name;
+  fs::create_directories(seq / "rgb");
+  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
+  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
+    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  return seq;
+}
+
 std::string slurp(const fs::path& p) {
   std::ifstream f(p.string());
   std::stringstream ss;
@@ -254,11 +264,7 @@ TEST(RunE2E, DeterministicModeGivesTheSameTrajectoryTwice) {
 }
 
 TEST(RunE2E, RunsWithoutGroundTruthAndSkipsABadFrame) {
-  const fs::path seq = work_dir() / "no_gt";
-  fs::create_directories(seq / "rgb");
-  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
-  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
-    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  const fs::path seq = copy_without_groundtruth("no_gt");
   std::ofstream(((seq / "rgb").string() + "/000040.png").c_str(), std::ios::trunc) << "not a png";
   auto o = options(seq, "no_gt_run");
   o.max_frames = 70;
@@ -281,11 +287,7 @@ TEST(RunE2E, RunsWithoutGroundTruthAndSkipsABadFrame) {
 }
 
 TEST(RunE2E, ABrokenGroundTruthCostsTheAteNotTheOutputs) {
-  const fs::path seq = work_dir() / "bad_gt";
-  fs::create_directories(seq / "rgb");
-  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
-  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
-    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  const fs::path seq = copy_without_groundtruth("bad_gt");
   std::ofstream((seq / "groundtruth.txt").string()) << "0.0 1 2 3 0 0 0 1\n0.05 1 2 three 0 0 0 1\n";
   auto o = options(seq, "bad_gt_run");
   o.max_frames = 30;
@@ -301,11 +303,7 @@ TEST(RunE2E, ABrokenGroundTruthCostsTheAteNotTheOutputs) {
 TEST(RunE2E, GroundTruthThatStartsLateGivesTheAteButSaysWhyTheStartIsNotJudged) {
   // Ground truth from 0.5 s on (as when a motion-capture system picks the
   // vehicle up late): the first keyframes, at 0.15 s or earlier, have none.
-  const fs::path seq = work_dir() / "late_gt";
-  fs::create_directories(seq / "rgb");
-  for (const char* f : {"rgb.txt", "camera.yaml"}) fs::copy_file(normal_sequence() / f, seq / f);
-  for (fs::directory_iterator it(normal_sequence() / "rgb"), end; it != end; ++it)
-    fs::copy_file(it->path(), seq / "rgb" / it->path().filename());
+  const fs::path seq = copy_without_groundtruth("late_gt");
   std::ifstream in((normal_sequence() / "groundtruth.txt").string());
   std::ofstream gt((seq / "groundtruth.txt").string());
   for (std::string line; std::getline(in, line);)

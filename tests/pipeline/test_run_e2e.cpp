@@ -86,6 +86,16 @@ std::string mission_with_slam(const std::string& name, const std::string& slam) 
   return path.string();
 }
 
+// The same, behind the default mission's adaptive chain.
+std::string default_chain_with_slam(const std::string& name, const std::string& slam) {
+  const fs::path path = work_dir() / (name + ".pbtxt");
+  std::ofstream(path.string()) << "name: \"" << name
+                               << "\"\nclassifier { plugin: \"aquavisnet\" }\nfusion { plugin: \"fusion\" }\n"
+                                  "enhancers { plugin: \"clahe_sub\" }\nenhancers { plugin: \"dcp_uti\" }\nslam { "
+                               << slam << " }\n";
+  return path.string();
+}
+
 }  // namespace
 
 TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
@@ -214,19 +224,34 @@ TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
 // every level, the same pairs give ~500 and the map starts at once.
 TEST(RunE2E, TheDarkestWaterInitialisesFromTheCoarserLevels) {
   const fs::path darkest = simulated("darkest", "lowlight_C", 30, 1);
-  const fs::path level0_mission = work_dir() / "default_level0.pbtxt";
-  std::ofstream(level0_mission.string())
-      << "name: \"default_level0\"\nclassifier { plugin: \"aquavisnet\" }\nfusion { plugin: \"fusion\" }\n"
-         "enhancers { plugin: \"clahe_sub\" }\nenhancers { plugin: \"dcp_uti\" }\n"
-         "slam { init_feature_factor: 5 init_min_parallax_deg: 1.5 init_all_levels_fallback: false }\n";
+  const std::string level0_mission = default_chain_with_slam(
+      "default_level0", "init_feature_factor: 5 init_min_parallax_deg: 1.5 init_all_levels_fallback: false");
   const auto a = aie::pipeline::run(options(darkest, "darkest_default", "default"));
-  const auto b = aie::pipeline::run(options(darkest, "darkest_level0", level0_mission.string()));
+  const auto b = aie::pipeline::run(options(darkest, "darkest_level0", level0_mission));
   EXPECT_GE(a.init_time_s, 0.0) << a.metrics_json;
   EXPECT_LE(a.init_time_s, 0.5) << a.metrics_json;
   EXPECT_GE(a.frames_tracked, 25) << a.metrics_json;
   EXPECT_EQ(a.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << a.metrics_json;
   EXPECT_LT(b.init_time_s, 0.0) << b.metrics_json;
   EXPECT_NE(b.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << b.metrics_json;
+}
+
+// Seed 5 of the darkest loop with 1500 features: for 12 frames the
+// homography left the pool floor's two motions, and at 0.75 s the fundamental
+// matrix, tried in its place, landed 4 deg from the twin: the map started
+// 10 deg / 103 deg off the true motion and shrank tenfold over the loop. The
+// fundamental matrix must now side with the homography's best motion, so the
+// start waits for a pair that decides (1.25 s, 0.3 deg / 7 deg).
+TEST(RunE2E, ThePoolFloorsTwinMotionDoesNotStartTheDarkestWater) {
+  const fs::path dark = simulated("darkest_seed5", "lowlight_C", 40, 5);
+  const std::string mission =
+      default_chain_with_slam("default_1500", "features: 1500 init_feature_factor: 5 init_min_parallax_deg: 1.5");
+  const auto s = aie::pipeline::run(options(dark, "darkest_seed5", mission));
+  ASSERT_GE(s.init_time_s, 0.0) << s.metrics_json;
+  EXPECT_GT(s.init_time_s, 0.75) << s.metrics_json;  // not from the ambiguous pairs
+  ASSERT_TRUE(s.has_init_error) << s.metrics_json;
+  EXPECT_LT(s.init_error.rotation_deg, 2.0) << s.metrics_json;
+  EXPECT_LT(s.init_error.direction_deg, 20.0) << s.metrics_json;
 }
 
 // Threaded runs on recorded data wait for local mapping; a mission for a live

@@ -174,6 +174,30 @@ TEST(TwoView, APlaneSeenObliquelyLeavesTwoMotions) {
   EXPECT_GT(r.ambiguous_motions[0].triangulated_count, 0.9 * v.scene.points.size());
   EXPECT_GT(r.ambiguous_motions[1].triangulated_count, 0.75 * r.ambiguous_motions[0].triangulated_count);
   EXPECT_NE(is_motion(r.ambiguous_motions[0]), is_motion(r.ambiguous_motions[1]));
+  // The rivals are the same motions, best first, for the other model to be judged by.
+  ASSERT_GE(r.rivals.size(), 2u);
+  EXPECT_LT(rotation_error_deg(r.rivals[0].R21, r.ambiguous_motions[0].R21), 1e-9);
+  EXPECT_LT(direction_error_deg(r.rivals[0].t21, r.ambiguous_motions[0].t21), 1e-9);
+  EXPECT_LT(direction_error_deg(r.rivals[1].t21, r.ambiguous_motions[1].t21), 1e-9);
+}
+
+// The fundamental matrix, tried when the homography is ambiguous, is
+// degenerate on a plane and may land on either motion; it is taken only when
+// it sides with the homography's best one (nearest_rival() == 0).
+TEST(TwoView, TheOtherModelIsJudgedByTheRivalItIsNearest) {
+  const PlaneViews v = oblique_plane(kR31, kT31);
+  const TwoViewResult r = reconstruct_two_view(v.scene.x1, v.scene.x2, v.scene.K, TwoViewParams{});
+  ASSERT_GE(r.rivals.size(), 2u) << to_string(r.failure);
+  const Eigen::Vector3d best = r.rivals[0].t21, twin = r.rivals[1].t21;
+  ASSERT_GT(direction_error_deg(best, twin), 30.0);  // a plane's two motions are far apart
+  // 15 deg off the best motion, towards the twin: still the best's side.
+  const Eigen::Vector3d axis = best.cross(twin).normalized();
+  EXPECT_EQ(nearest_rival(r.rivals, Eigen::AngleAxisd(15 * M_PI / 180, axis) * best), 0);
+  EXPECT_EQ(nearest_rival(r.rivals, Eigen::AngleAxisd(-15 * M_PI / 180, axis) * best), 0);
+  // Near the twin (the dark-water start that went wrong was 4 deg from it).
+  EXPECT_EQ(nearest_rival(r.rivals, Eigen::AngleAxisd(4 * M_PI / 180, axis) * twin), 1);
+  EXPECT_EQ(nearest_rival(r.rivals, 2.5 * twin), 1);  // by direction, not length
+  EXPECT_EQ(nearest_rival({}, best), -1);
 }
 
 TEST(TwoView, AThirdViewTellsAPlanesTwoMotionsApart) {

@@ -389,6 +389,12 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
       r.failure = InitFailure::TooFewTriangulated;
       return r;
     }
+    if (similar > 1) {
+      r.rivals.push_back({hypotheses[best].R, hypotheses[best].t});
+      for (size_t i = 0; i < checks.size(); ++i)
+        if (static_cast<int>(i) != best && checks[i].good > similar_ratio * best_good)
+          r.rivals.push_back({hypotheses[i].R, hypotheses[i].t});
+    }
     const CheckResult& chosen = checks[best];
     r.parallax_deg = chosen.parallax_deg;
     if (chosen.parallax_deg < params.min_parallax_deg) {
@@ -431,9 +437,32 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
     // A near-planar scene leaves the homography's two-fold ambiguity; the
     // relief that breaks it is what the fundamental matrix sees (and vice versa).
     TwoViewResult other = recover(!use_h);
-    if (other.ok) return other;
+    if (other.ok) {
+      if (params.other_model_must_agree && nearest_rival(primary.rivals, other.t21) > 0) {
+        // It sides with a rival: the images do not yet decide; wait for relief or a turn.
+        primary.other_model_refused = true;
+        return primary;
+      }
+      other.rivals = std::move(primary.rivals);
+      other.other_model = true;
+      return other;
+    }
   }
   return primary;
+}
+
+int nearest_rival(const std::vector<RivalMotion>& rivals, const Eigen::Vector3d& t21) {
+  int nearest = -1;
+  double nearest_cos = -2;
+  const Eigen::Vector3d t = t21.normalized();
+  for (size_t i = 0; i < rivals.size(); ++i) {
+    const double c = rivals[i].t21.normalized().dot(t);
+    if (c > nearest_cos) {
+      nearest_cos = c;
+      nearest = static_cast<int>(i);
+    }
+  }
+  return nearest;
 }
 
 namespace {

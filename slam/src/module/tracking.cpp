@@ -194,8 +194,9 @@ TrackResult Tracking::initialize(Frame& frame) {
     ++stats_.init_all_level_attempts;
   }
   if (std::getenv("AIE_SLAM_DEBUG"))
-    std::fprintf(stderr, "init frame %llu: %d matches%s, ok %d reason %s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)\n",
+    std::fprintf(stderr, "init frame %llu: %d matches%s, ok %d reason %s%s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)\n",
                  (unsigned long long)frame.id, attempt.matches, attempt.all_levels ? " (all levels)" : "", attempt.ok, to_string(attempt.failure),
+                 attempt.geometry.other_model_refused ? " (the other model sided with a rival)" : "",
                  attempt.geometry.used_homography, attempt.geometry.parallax_deg, attempt.geometry.score_h,
                  attempt.geometry.score_f, attempt.third_view.support[0], attempt.third_view.support[1], attempt.third_view.share[0],
                  attempt.third_view.share[1]);

@@ -32,7 +32,23 @@ struct TwoViewParams {
   uint64_t seed = 0;
   // When the chosen model's motions are ambiguous, try the other model's.
   bool try_other_model_when_ambiguous = true;
+  // ...and take it only when its translation is nearer the ambiguous model's
+  // best motion than any rival's. The fundamental matrix is degenerate on a
+  // plane, so where the homography cannot tell a plane's two motions apart it
+  // can land on either; it was seen to take the twin (slam/README.md, "A
+  // plane's two motions").
+  bool other_model_must_agree = true;
 };
+
+// A motion that explains the model's inliers about as well as its best one.
+struct RivalMotion {
+  Eigen::Matrix3d R21 = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t21 = Eigen::Vector3d::Zero();
+};
+
+// The rival whose translation direction is nearest t21 (the angle between the
+// directions); -1 when there are none.
+int nearest_rival(const std::vector<RivalMotion>& rivals, const Eigen::Vector3d& t21);
 
 // One motion hypothesis with the points it triangulates.
 struct TwoViewMotion {
@@ -54,6 +70,12 @@ struct TwoViewResult : TwoViewMotion {
   // explain the inliers about equally well, best first (empty when the best
   // itself failed one). Two views of a plane always leave two.
   std::vector<TwoViewMotion> ambiguous_motions;
+  // Whenever the chosen model's motions were ambiguous (also when the other
+  // model stood in): its motions within the ambiguity ratio of the best, best
+  // first, whether or not they pass the parallax and count checks.
+  std::vector<RivalMotion> rivals;
+  bool other_model = false;          // the motion is the other model's, standing in for the ambiguous one
+  bool other_model_refused = false;  // the other model's motion was nearer a rival than the best (failure Ambiguous)
 };
 
 // Makes `m` the result's motion (R21, t21, points, counts, parallax).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include <boost/filesystem.hpp>
@@ -252,6 +253,37 @@ TEST(RunE2E, ThePoolFloorsTwinMotionDoesNotStartTheDarkestWater) {
   ASSERT_TRUE(s.has_init_error) << s.metrics_json;
   EXPECT_LT(s.init_error.rotation_deg, 2.0) << s.metrics_json;
   EXPECT_LT(s.init_error.direction_deg, 20.0) << s.metrics_json;
+}
+
+// The paper's camera has a strong barrel distortion (k1 -0.29). Keypoints are
+// undistorted with camera.yaml's model before any geometry: the distorted
+// loop tracks as well as a pinhole one would, while the same images read as
+// a pinhole (distortion zeroed in camera.yaml) bend the map.
+TEST(RunE2E, ALensWithDistortionIsUndistortedBeforeTheGeometry) {
+  aie::sim::SimulateOptions o;
+  o.out_dir = (work_dir() / "distorted").string();
+  o.trajectory.frames = 80;
+  o.distortion = true;
+  aie::sim::simulate_sequence(o);
+  const fs::path distorted(o.out_dir);
+  const fs::path as_pinhole = work_dir() / "distorted_as_pinhole";
+  fs::create_directories(as_pinhole / "rgb");
+  for (const char* f : {"rgb.txt", "groundtruth.txt"}) fs::copy_file(distorted / f, as_pinhole / f);
+  for (fs::directory_iterator it(distorted / "rgb"), end; it != end; ++it)
+    fs::copy_file(it->path(), as_pinhole / "rgb" / it->path().filename());
+  std::string yaml = slurp(distorted / "camera.yaml");
+  ASSERT_NE(yaml.find("Camera1.k1: -0.28"), std::string::npos) << yaml;
+  for (const char* k : {"k1", "k2", "p1", "p2", "k3"})
+    yaml = std::regex_replace(yaml, std::regex(std::string("Camera1\\.") + k + ": [-0-9.e]+"),
+                              std::string("Camera1.") + k + ": 0.0");
+  std::ofstream((as_pinhole / "camera.yaml").string()) << yaml;
+  const auto lens = aie::pipeline::run(options(distorted, "distorted_run"));
+  const auto pinhole = aie::pipeline::run(options(as_pinhole, "distorted_as_pinhole_run"));
+  ASSERT_TRUE(lens.has_ate) << lens.metrics_json;
+  ASSERT_TRUE(pinhole.has_ate) << pinhole.metrics_json;
+  EXPECT_GE(lens.frames_tracked, 76) << lens.metrics_json;
+  EXPECT_LT(lens.ate.ate.rms, 0.004) << lens.metrics_json;  // 0.5% of the 0.8 m path; measured 1.5 mm
+  EXPECT_GT(pinhole.ate.ate.rms, 4 * lens.ate.ate.rms) << pinhole.metrics_json;  // measured 31 mm
 }
 
 // Threaded runs on recorded data wait for local mapping; a mission for a live

@@ -20,6 +20,8 @@ Config checked(Config c) {
     throw std::invalid_argument("slam config: init_min_features must be >= init_min_matches");
   if (c.min_tracked_inliers < 10) throw std::invalid_argument("slam config: min_tracked_inliers must be >= 10");
   if (c.local_ba_window < 1) throw std::invalid_argument("slam config: local_ba_window must be >= 1");
+  if (!(c.coarse_start_parallax_power >= 0 && c.coarse_start_parallax_power <= 4))
+    throw std::invalid_argument("slam config: coarse_start_parallax_power must be in [0, 4]");
   if (c.local_ba_iterations < 0) throw std::invalid_argument("slam config: local_ba_iterations must be >= 0");
   if (c.final_ba_iterations < 0) throw std::invalid_argument("slam config: final_ba_iterations must be >= 0");
   if (c.final_ba_max_keyframes < 1) throw std::invalid_argument("slam config: final_ba_max_keyframes must be >= 1");

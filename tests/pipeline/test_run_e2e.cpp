@@ -255,6 +255,23 @@ TEST(RunE2E, ThePoolFloorsTwinMotionDoesNotStartTheDarkestWater) {
   EXPECT_LT(s.init_error.direction_deg, 20.0) << s.metrics_json;
 }
 
+// The darkest loop with 2000 features starts from every level's matches, and
+// new points triangulated from short baselines out of its noisy coarse
+// corners came out too close: within 3 s the map shrank to under half its
+// size (ATE 33 mm). With the coarse-start parallax test it holds.
+TEST(RunE2E, NoisyCoarsePointsDoNotShrinkAMapStartedFromTheCoarseLevels) {
+  const fs::path dark = simulated("darkest_60", "lowlight_C", 60, 1);
+  const std::string chain = "features: 2000 init_feature_factor: 5 init_min_parallax_deg: 1.5";
+  const auto held = aie::pipeline::run(options(dark, "coarse_start", default_chain_with_slam("f2000", chain)));
+  const auto shrunk = aie::pipeline::run(
+      options(dark, "coarse_start_off", default_chain_with_slam("f2000_p0", chain + " coarse_start_parallax_power: 0")));
+  ASSERT_TRUE(held.has_ate && shrunk.has_ate) << held.metrics_json << shrunk.metrics_json;
+  EXPECT_EQ(held.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos);  // a coarse start
+  EXPECT_GT(held.ate.scale_drift, 0.8) << held.metrics_json;  // measured 0.92, 10.8 mm
+  EXPECT_LT(held.ate.ate.rms, 0.02) << held.metrics_json;
+  EXPECT_LT(shrunk.ate.scale_drift, 0.6) << shrunk.metrics_json;  // measured 0.43, 33.4 mm
+}
+
 // The paper's camera has a strong barrel distortion (k1 -0.29). Keypoints are
 // undistorted with camera.yaml's model before any geometry: the distorted
 // loop tracks as well as a pinhole one would, while the same images read as

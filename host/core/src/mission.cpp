@@ -268,6 +268,7 @@ void validate_mission(const Mission& m, const PluginRegistry& reg) {
   check_range(m, "slam.init_min_parallax_deg", c.slam().init_min_parallax_deg(), 0.1, 10);
   check_range(m, "slam.final_ba_iterations", c.slam().final_ba_iterations(), 0, 200);
   check_range(m, "slam.final_ba_max_keyframes", c.slam().final_ba_max_keyframes(), 3, 1000000);
+  check_range(m, "slam.coarse_start_parallax_power", c.slam().coarse_start_parallax_power(), 0, 4);
   if (c.slam().ini_fast_threshold() && c.slam().min_fast_threshold() &&
       c.slam().min_fast_threshold() > c.slam().ini_fast_threshold())
     throw MissionError(m.where("slam.min_fast_threshold") +

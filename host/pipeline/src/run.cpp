@@ -92,6 +92,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
   if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
   if (s.has_init_all_levels_fallback()) c.init_all_levels_fallback = s.init_all_levels_fallback();
+  if (s.has_coarse_start_parallax_power()) c.coarse_start_parallax_power = s.coarse_start_parallax_power();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;

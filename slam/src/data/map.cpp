@@ -91,6 +91,7 @@ void Map::erase_keyframe(KeyFrame* keyframe) {
 }
 
 void Map::clear() {
+  coarse_start = false;
   for (auto& [kid, kf] : keyframes_) {
     std::vector<std::shared_ptr<MapPoint>>().swap(kf->map_points);
     kf->features.reset();

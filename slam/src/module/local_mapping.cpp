@@ -13,6 +13,10 @@
 
 namespace aie::slam {
 
+namespace {
+constexpr double kMaxCosParallax = 0.9998;  // ORB-SLAM's least parallax of a new point, 1.15 deg
+}  // namespace
+
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
                              const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
                              uint64_t one_observer_before) {
@@ -200,6 +204,12 @@ void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
   const ScalePyramid& pyr = *kf.pyramid;
   const Eigen::Matrix3d K_inv = cam.K.inverse();
   const double ratio_factor = 1.5 * pyr.scale_factor;
+  // Least parallax of a new point by the coarser keypoint's level, as cosines.
+  const double min_parallax = std::acos(kMaxCosParallax);
+  std::vector<double> max_cos(pyr.scale.size(), kMaxCosParallax);
+  if (map.coarse_start && config_.coarse_start_parallax_power > 0)
+    for (size_t l = 0; l < max_cos.size(); ++l)
+      max_cos[l] = std::cos(std::min(min_parallax * std::pow(pyr.scale[l], config_.coarse_start_parallax_power), M_PI / 2));
   for (KeyFrame* nb : neighbours) {
     // One neighbour per lock so tracking can run in between.
     std::lock_guard<std::mutex> lock(map.mutex);
@@ -226,12 +236,12 @@ void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
       const Eigen::Vector3d ray1 = T1.rotation().transpose() * cam.unproject_normalized(x1);
       const Eigen::Vector3d ray2 = T2.rotation().transpose() * cam.unproject_normalized(x2);
       const double cos_rays = ray1.dot(ray2) / (ray1.norm() * ray2.norm());
-      if (!(cos_rays > 0 && cos_rays < 0.9998)) continue;
+      const int l1 = f1.keypoints[i1].octave, l2 = f2.keypoints[i2].octave;
+      if (!(cos_rays > 0 && cos_rays < max_cos[std::max(l1, l2)])) continue;
       const auto X = triangulate(P1, P2, x1, x2);
       if (!X) continue;
       const Eigen::Vector3d p1 = T1 * *X, p2 = T2 * *X;
       if (p1.z() <= 0 || p2.z() <= 0) continue;
-      const int l1 = f1.keypoints[i1].octave, l2 = f2.keypoints[i2].octave;
       if ((cam.project(p1) - x1).squaredNorm() > kChi2Mono * pyr.sigma2[l1]) continue;
       if ((cam.project(p2) - x2).squaredNorm() > kChi2Mono * pyr.sigma2[l2]) continue;
       const double d1 = (*X - C1).norm(), d2 = (*X - C2).norm();

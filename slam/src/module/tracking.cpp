@@ -245,6 +245,7 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   std::shared_ptr<Map> map = atlas_.active_map();
   std::unique_lock<std::mutex> lock(map->mutex);
   map->clear();
+  map->coarse_start = attempt.all_levels;
   Frame& ref = initializer_.reference();
   ref.T_cw = Eigen::Isometry3d::Identity();
   ref.map_points.assign(ref.size(), nullptr);

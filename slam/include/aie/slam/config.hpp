@@ -72,6 +72,13 @@ struct Config {
   // cheaper now that revisits let keyframes see earlier passes' points, but
   // cost accuracy (demo loop 2.6 -> 9.0 mm; slam/README.md, "Measured").
   int local_ba_window = 20;
+  // In a map started from the coarse levels (Map::coarse_start), a new
+  // point's rays must part by ORB-SLAM's 1.15 deg times the coarser
+  // keypoint's level scale to this power: a coarse point's placement error
+  // there is large, and the per-point parallax test otherwise keeps the ones
+  // whose noise made them look closer, so the map shrank (slam/README.md,
+  // "Coarse levels"). 0: 1.15 deg at every level, as ORB-SLAM.
+  double coarse_start_parallax_power = 1.5;
   // Iterations of a bundle adjustment over every keyframe and point of each
   // map when the run ends (shutdown()): the trajectory follows the refined
   // keyframes. 0: the map stays as local mapping left it.

@@ -21,6 +21,10 @@ class Map {
   // Guards every keyframe and map point of this map (coarse lock: tracking
   // holds it for a frame, local mapping for each of its steps).
   mutable std::mutex mutex;
+  // The map was started from matches over every pyramid level: level 0 could
+  // not match two frames, so its corners are noise here and the coarse
+  // levels carry the map (Config::coarse_start_parallax_power).
+  bool coarse_start = false;
 
   void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe);
   void add_point(const std::shared_ptr<MapPoint>& point);

@@ -103,6 +103,8 @@ TEST(Mission, StructuralMistakesAreRefused) {
                  "m.pbtxt:2:3: slam.final_ba_max_keyframes = 2 is outside [3, 1e+06]", reg);
   expect_refused("slam {\n  coarse_start_parallax_power: 5\n}\n",
                  "m.pbtxt:2:3: slam.coarse_start_parallax_power = 5 is outside [0, 4]", reg);
+  expect_refused("slam {\n  coarse_start_parallax_power: nan\n}\n",
+                 "m.pbtxt:2:3: slam.coarse_start_parallax_power = nan is outside [0, 4]", reg);
   EXPECT_NE(error_of("camera: \"nowhere/camera.yaml\"\n", &reg).find("m.pbtxt:1:1: camera: file not found"),
             std::string::npos);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <functional>
@@ -354,6 +355,8 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
       {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
       {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},
       {"init_min_parallax_deg", [](Config& c) { c.init_min_parallax_deg = 0; }},
+      {"coarse_start_parallax_power", [](Config& c) { c.coarse_start_parallax_power = -1; }},
+      {"coarse_start_parallax_power", [](Config& c) { c.coarse_start_parallax_power = std::nan(""); }},
   };
   for (const auto& [field, set] : bad_values) {
     Config c;

@@ -161,7 +161,7 @@ namespace {
 
 void check_range(const Mission& m, const std::string& field, double value, double lo, double hi) {
   if (value == 0) return;  // 0 = the default
-  if (value < lo || value > hi) {
+  if (!(value >= lo && value <= hi)) {  // NaN too
     std::ostringstream o;
     o << m.where(field) << field << " = " << value << " is outside [" << lo << ", " << hi << "]";
     throw MissionError(o.str());

@@ -444,7 +444,6 @@ TwoViewResult reconstruct_two_view(const std::vector<Eigen::Vector2d>& x1, const
         return primary;
       }
       other.rivals = std::move(primary.rivals);
-      other.other_model = true;
       return other;
     }
   }

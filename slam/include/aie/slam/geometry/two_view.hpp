@@ -74,7 +74,6 @@ struct TwoViewResult : TwoViewMotion {
   // model stood in): its motions within the ambiguity ratio of the best, best
   // first, whether or not they pass the parallax and count checks.
   std::vector<RivalMotion> rivals;
-  bool other_model = false;          // the motion is the other model's, standing in for the ambiguous one
   bool other_model_refused = false;  // the other model's motion was nearer a rival than the best (failure Ambiguous)
 };
 

@@ -3,6 +3,7 @@
 // sequences without ground truth, with a bad frame, or that never initialise.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/eval/evaluate.hpp"
 #include "aie/eval/trajectory.hpp"
 #include "aie/pipeline/run.hpp"
 #include "aie/sim/simulate.hpp"
@@ -217,6 +219,39 @@ TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
   EXPECT_GE(s.init_time_s, 0.0);
   EXPECT_LE(s.init_time_s, 0.15 + 1e-9) << s.metrics_json;
   EXPECT_GE(s.frames_tracked, 17);
+}
+
+// The seed-4 pool loop starts over the floor too and initialises on its
+// fourth frame (0.20 s): the three frames the initialiser waited through are
+// posed against the new map, so the trajectory starts at the first frame, as
+// close to the truth as the rest; ORB-SLAM3's rule (off) leaves them out.
+TEST(RunE2E, TheFramesBeforeTheInitialisationArePosedOnceTheMapExists) {
+  const fs::path floor = simulated("pool_floor_seed4", "normal", 30, 4);
+  const auto on_options = options(floor, "posed_before_init");
+  const auto off_options = options(floor, "orb_start", mission_with_slam("orb_start", "pose_frames_before_init: false"));
+  const auto on = aie::pipeline::run(on_options);
+  const auto off = aie::pipeline::run(off_options);
+  ASSERT_GE(on.init_time_s, 0.15) << on.metrics_json;  // else there is nothing to pose
+  EXPECT_EQ(on.init_time_s, off.init_time_s);
+  const int waited = static_cast<int>(std::lround(on.init_time_s * 20)) - 1;  // between reference and initialising frame
+  EXPECT_NE(on.metrics_json.find("\"frames_posed_after_init\":" + std::to_string(waited) + ","), std::string::npos)
+      << on.metrics_json;
+  EXPECT_NE(off.metrics_json.find("\"frames_posed_after_init\":0,"), std::string::npos) << off.metrics_json;
+  EXPECT_EQ(on.frames_tracked, off.frames_tracked + waited);
+  EXPECT_EQ(on.frames_tracked, 30);
+
+  const auto traj = aie::eval::read_tum((fs::path(on_options.out_dir) / "trajectory.txt").string());
+  const auto truth = aie::eval::read_tum((floor / "groundtruth.txt").string());
+  ASSERT_EQ(traj.size(), 30u);
+  const auto e = aie::eval::evaluate(traj, truth, aie::eval::EvalOptions{});
+  ASSERT_EQ(e.matched, 30u);
+  // The posed frames are frames 1..waited: each within 3 mm of the truth, as
+  // is the whole run (the map's scale is the truth's here, near enough).
+  for (int i = 1; i <= waited; ++i) EXPECT_LT(e.ate_errors[i], 0.003) << "frame " << i << " at " << e.times[i] << " s";
+  EXPECT_LT(e.ate.rms, 0.003);
+  const auto orb = aie::eval::read_tum((fs::path(off_options.out_dir) / "trajectory.txt").string());
+  ASSERT_EQ(orb.size(), 30u - waited);
+  EXPECT_NEAR(orb.poses[1].timestamp, on.init_time_s, 1e-6);  // the first keyframe, then the initialising frame
 }
 
 // In the darkest water level 0's corners are mostly noise, even enhanced:

@@ -116,6 +116,7 @@ int main(int argc, char** argv) {
   double covered = defaults.keyframe_covered_ratio;
   int final_ba = defaults.final_ba_iterations;
   bool level0_only = !defaults.init_all_levels_fallback;
+  bool orb_start = !defaults.pose_frames_before_init;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -140,6 +141,8 @@ int main(int argc, char** argv) {
       "iterations of a BA over the whole map at the end (0: none)")(
       "level0-only", po::bool_switch(&level0_only),
       "match only pyramid level 0 before initialisation, even when it gives too few matches (ORB-SLAM3's rule)")(
+      "orb-start", po::bool_switch(&orb_start),
+      "leave the frames before the initialising one unposed (ORB-SLAM3's trajectory starts there)")(
       "revisit", po::value(&revisit)->default_value(revisit),
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
@@ -208,6 +211,7 @@ int main(int argc, char** argv) {
     config.keyframe_covered_ratio = covered;
     config.final_ba_iterations = final_ba;
     config.init_all_levels_fallback = !level0_only;
+    config.pose_frames_before_init = !orb_start;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;
@@ -246,6 +250,7 @@ int main(int argc, char** argv) {
     std::printf("frames               %d\n", stats.frames);
     std::printf("frames_tracked       %d (%.1f%%)\n", stats.frames_tracked, 100.0 * stats.frames_tracked / std::max(1, stats.frames));
     std::printf("init_time_s          %.3f\n", stats.init_time_s);
+    std::printf("frames_posed_after_init %d\n", stats.frames_posed_after_init);
     std::printf("maps                 %d\n", stats.maps);
     std::printf("keyframes            %d (culled %d)\n", stats.keyframes, stats.keyframes_culled);
     std::printf("map_points           %d (culled %d)\n", stats.map_points, stats.map_points_culled);

@@ -93,6 +93,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
   if (s.has_init_all_levels_fallback()) c.init_all_levels_fallback = s.init_all_levels_fallback();
   if (s.has_coarse_start_parallax_power()) c.coarse_start_parallax_power = s.coarse_start_parallax_power();
+  if (s.has_pose_frames_before_init()) c.pose_frames_before_init = s.pose_frames_before_init();
   c.deterministic = s.deterministic() || o.deterministic;
   c.seed = s.seed();
   c.threaded = o.threaded_mapping && !c.deterministic;
@@ -227,6 +228,7 @@ RunSummary run(const RunOptions& o) {
       .add("camera", camera_source)
       .add("frames_total", sum.frames_total)
       .add("frames_tracked", sum.frames_tracked)
+      .add("frames_posed_after_init", stats.frames_posed_after_init)
       .add("frames_skipped", sum.frames_skipped)
       .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
       .add("enhancement_failures", sum.enhancement_failures)

@@ -162,6 +162,7 @@ void Tracking::start_new_map() {
   atlas_.create_map();
   state_ = TrackingState::NotInitialized;
   initializer_.reset();
+  waiting_.clear();
   has_velocity_ = false;
   last_frame_tracked_ = false;
   reference_keyframe_.reset();
@@ -176,6 +177,7 @@ TrackResult Tracking::initialize(Frame& frame) {
   if (static_cast<int>(frame.size()) < config_.init_min_features) {
     count_failure(InitFailure::TooFewFeatures);
     initializer_.reset();
+    waiting_.clear();
     add_record(frame, false);
     return result;
   }
@@ -183,6 +185,7 @@ TrackResult Tracking::initialize(Frame& frame) {
       initializer_.has_reference() && frame.timestamp - initializer_.reference().timestamp > config_.init_max_window_s;
   if (!initializer_.has_reference() || window_expired) {
     initializer_.set_reference(frame);
+    waiting_.clear();
     add_record(frame, false);
     reference_record_index_ = records_.size() - 1;
     return result;
@@ -205,9 +208,14 @@ TrackResult Tracking::initialize(Frame& frame) {
     if (attempt.failure == InitFailure::TooFewMatches) {
       // The reference has drifted out of view: start again from this frame.
       initializer_.set_reference(frame);
+      waiting_.clear();
       add_record(frame, false);
       reference_record_index_ = records_.size() - 1;
     } else {
+      if (config_.pose_frames_before_init) {
+        std::lock_guard<std::mutex> lock(records_mutex_);
+        waiting_.push_back({records_.size(), frame, attempt.matches12});
+      }
       add_record(frame, false);
     }
     return result;
@@ -215,6 +223,7 @@ TrackResult Tracking::initialize(Frame& frame) {
   if (!create_initial_map(frame, attempt)) {
     count_failure(InitFailure::BundleAdjustment);
     initializer_.reset();
+    waiting_.clear();
     add_record(frame, false);
     return result;
   }
@@ -303,9 +312,46 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   last_frame_ = frame;
   last_frame_tracked_ = true;
   has_velocity_ = false;
+  pose_waiting_frames(*kf1, *kf2, ref.timestamp, frame.timestamp);
   lock.unlock();
   local_mapping_.insert(map, {kf1, kf2});
   return true;
+}
+
+void Tracking::pose_waiting_frames(const KeyFrame& first, const KeyFrame& second, double first_time,
+                                   double second_time) {
+  std::vector<WaitingFrame> waiting = std::move(waiting_);
+  waiting_.clear();
+  const Eigen::Quaterniond q1(first.T_cw.linear()), q2(second.T_cw.linear());
+  for (WaitingFrame& w : waiting) {
+    Frame& f = w.frame;
+    f.map_points.assign(f.size(), nullptr);
+    f.outlier.assign(f.size(), false);
+    int matched = 0;
+    for (size_t i = 0; i < w.matches12.size() && i < first.map_points.size(); ++i) {
+      const int j = w.matches12[i];
+      const auto& mp = first.map_points[i];
+      if (j < 0 || static_cast<size_t>(j) >= f.size() || !mp || mp->bad) continue;
+      f.map_points[j] = mp;
+      ++matched;
+    }
+    if (matched < config_.min_tracked_inliers) continue;
+    // The motion over the initialiser's window (a second at most) is smooth:
+    // the pose at the frame's time between the two keyframes is a close start.
+    const double a = second_time > first_time ? (f.timestamp - first_time) / (second_time - first_time) : 0.5;
+    f.T_cw.linear() = q1.slerp(a, q2).toRotationMatrix();
+    f.T_cw.translation() = (1 - a) * first.T_cw.translation() + a * second.T_cw.translation();
+    if (optimize_pose(f) < config_.min_tracked_inliers) continue;
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    FrameRecord& r = records_[w.record];
+    r.tracked = true;
+    r.map = atlas_.active_map();
+    r.reference = local_keyframes_.front();
+    r.T_c_ref = f.T_cw * first.T_cw.inverse();
+    ++stats_.frames_tracked;
+    --stats_.frames_not_initialized;
+    ++stats_.frames_posed_after_init;
+  }
 }
 
 void Tracking::discard_outliers(Frame& frame) {

@@ -24,6 +24,12 @@ struct Config {
   double init_min_parallax_deg = 1.0;
   int init_min_triangulated = 50;
   double init_max_window_s = 1.0;  // the first frame is replaced after this much time
+  // Once the map exists, the frames the initialiser matched to its first
+  // frame without initialising are posed against it (their matches to the
+  // first keyframe, a pose-only optimisation from the pose interpolated
+  // between the two keyframes), so the trajectory starts at the first
+  // keyframe, not at the second. false: ORB-SLAM's, which leaves them out.
+  bool pose_frames_before_init = true;
   // Tracking
   int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure
   int max_frames_between_keyframes = 0;  // 0: use the camera fps

@@ -30,6 +30,7 @@ struct Stats {
   int frames_tracked = 0;  // frames with state Ok
   int frames_lost = 0;
   int frames_not_initialized = 0;
+  int frames_posed_after_init = 0;  // of frames_tracked: posed once the map existed (Config::pose_frames_before_init)
   int keyframes = 0;   // alive keyframes over all maps
   int map_points = 0;  // alive map points over all maps
   int maps = 0;        // maps created (a new one after every loss)

@@ -52,7 +52,7 @@ int run_experiment(int argc, char** argv) {
   try {
     fs::create_directories(out);
     std::ostringstream md;
-    md << "| condition | mission | init (s) | tracked | keyframes | map points | ATE RMS (mm) | ATE / distance | scale drift "
+    md << "| condition | mission | init (s) | tracked (of them posed after init) | keyframes | map points | ATE RMS (mm) | ATE / distance | scale drift "
           "| fps |\n"
        << "|---|---|---|---|---|---|---|---|---|---|\n";
     std::vector<std::string> records;
@@ -79,7 +79,7 @@ int run_experiment(int argc, char** argv) {
         md << std::fixed << "| " << cond << " | " << mission << " | ";
         if (s.init_time_s >= 0) md << std::setprecision(2) << s.init_time_s; else md << "never";
         md << " | " << std::setprecision(1) << (s.frames_total ? 100.0 * s.frames_tracked / s.frames_total : 0.0)
-           << "% | " << s.keyframes << " | " << s.map_points << " | ";
+           << "% (" << s.frames_posed_after_init << ") | " << s.keyframes << " | " << s.map_points << " | ";
         if (s.has_ate)
           md << std::setprecision(2) << 1000 * s.ate.ate.rms << " | " << std::setprecision(3)
              << 100.0 * s.ate.ate.rms / std::max(s.distance_travelled_m, 1e-9) << "% | ";

@@ -16,8 +16,8 @@ if(TARGET aie_pipeline)
     COMMAND aie experiment --conditions normal --missions baseline --frames 40 --seed 2 --quiet
             --out ${CMAKE_CURRENT_BINARY_DIR}/experiment_smoke)
   set_tests_properties(pipeline.experiment_table PROPERTIES LABELS e2e TIMEOUT 300
-    # init, tracked, keyframes, map points, ATE, ATE / distance, scale drift, fps
-    PASS_REGULAR_EXPRESSION "\\| normal \\| baseline \\| [0-9.]+ \\| [0-9.]+% \\| [0-9]+ \\| [0-9]+ \\| [0-9.]+ \\| [0-9.]+% \\| [0-9.]+ \\| [0-9.]+ \\|")
+    # init, tracked (of them posed after init), keyframes, map points, ATE, ATE / distance, scale drift, fps
+    PASS_REGULAR_EXPRESSION "\\| normal \\| baseline \\| [0-9.]+ \\| [0-9.]+% \\([0-9]+\\) \\| [0-9]+ \\| [0-9]+ \\| [0-9.]+ \\| [0-9.]+% \\| [0-9.]+ \\| [0-9.]+ \\|")
   add_test(NAME pipeline.run_missing_dataset
     COMMAND aie run --mission baseline --dataset ${CMAKE_CURRENT_BINARY_DIR}/no_such_sequence --out ${CMAKE_CURRENT_BINARY_DIR}/unused)
   set_tests_properties(pipeline.run_missing_dataset PROPERTIES LABELS unit

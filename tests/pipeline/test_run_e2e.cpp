@@ -254,6 +254,38 @@ TEST(RunE2E, TheFramesBeforeTheInitialisationArePosedOnceTheMapExists) {
   EXPECT_NEAR(orb.poses[1].timestamp, on.init_time_s, 1e-6);  // the first keyframe, then the initialising frame
 }
 
+// The seed-7 loop turns at 2 deg a frame over flat floor from the start: the
+// plane's two motions stay consistent with every view, the first frame is
+// replaced at 1 s and the map starts at 1.25 s. The frames before the new
+// first frame are tracked backwards from it: all 40 frames get a pose, as
+// close to the truth as the rest; ORB-SLAM3's rule leaves 24 out.
+TEST(RunE2E, TheFramesBeforeAReplacedFirstFrameAreTrackedBackwards) {
+  const fs::path turn = simulated("pool_turn_seed7", "normal", 40, 7);
+  const auto on_options = options(turn, "tracked_backwards");
+  const auto off_options =
+      options(turn, "orb_start_turn", mission_with_slam("orb_start_turn", "pose_frames_before_init: false"));
+  const auto on = aie::pipeline::run(on_options);
+  const auto off = aie::pipeline::run(off_options);
+  ASSERT_GT(on.init_time_s, 1.0) << on.metrics_json;  // else no first frame was replaced
+  EXPECT_EQ(on.frames_tracked, 40) << on.metrics_json;
+  EXPECT_LE(off.frames_tracked, 20) << off.metrics_json;
+  const auto traj = aie::eval::read_tum((fs::path(on_options.out_dir) / "trajectory.txt").string());
+  const auto truth = aie::eval::read_tum((turn / "groundtruth.txt").string());
+  ASSERT_EQ(traj.size(), 40u);
+  EXPECT_DOUBLE_EQ(traj.poses.front().timestamp, 0.0);
+  const auto e = aie::eval::evaluate(traj, truth, aie::eval::EvalOptions{});
+  ASSERT_EQ(e.matched, 40u);
+  // Frames 0-20 came before the first frame that started the map: 1.9 mm
+  // RMS, at most 4.9 mm (frame 1, 61 inliers), against 1.2 mm for the rest.
+  double sum2 = 0;
+  for (size_t i = 0; i <= 20; ++i) {
+    EXPECT_LT(e.ate_errors[i], 0.007) << "frame " << i;
+    sum2 += e.ate_errors[i] * e.ate_errors[i];
+  }
+  EXPECT_LT(std::sqrt(sum2 / 21), 0.003);
+  EXPECT_NEAR(e.scale_drift, 1.0, 0.15);
+}
+
 // In the darkest water level 0's corners are mostly noise, even enhanced:
 // ~50 matches a frame pair, below the 100 needed, so level 0 alone
 // (ORB-SLAM3's rule) did not start until 5.6 s into this loop. Matched over

@@ -211,6 +211,7 @@ RunSummary run(const RunOptions& o) {
 
   sum.frames_total = static_cast<int>(n);
   sum.frames_tracked = stats.frames_tracked;
+  sum.frames_posed_after_init = stats.frames_posed_after_init;
   sum.frames_skipped = static_cast<int>(seq->issues().size());
   sum.init_time_s = stats.init_time_s;
   sum.tracking_duration_s = stats.tracking_duration_s;
@@ -228,7 +229,7 @@ RunSummary run(const RunOptions& o) {
       .add("camera", camera_source)
       .add("frames_total", sum.frames_total)
       .add("frames_tracked", sum.frames_tracked)
-      .add("frames_posed_after_init", stats.frames_posed_after_init)
+      .add("frames_posed_after_init", sum.frames_posed_after_init)
       .add("frames_skipped", sum.frames_skipped)
       .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
       .add("enhancement_failures", sum.enhancement_failures)

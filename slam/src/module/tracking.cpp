@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <unordered_set>
 
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/module/local_mapping.hpp"
@@ -184,10 +185,7 @@ TrackResult Tracking::initialize(Frame& frame) {
   const bool window_expired =
       initializer_.has_reference() && frame.timestamp - initializer_.reference().timestamp > config_.init_max_window_s;
   if (!initializer_.has_reference() || window_expired) {
-    initializer_.set_reference(frame);
-    waiting_.clear();
-    add_record(frame, false);
-    reference_record_index_ = records_.size() - 1;
+    replace_reference(frame);
     return result;
   }
   const uint64_t seed = config_.seed + 7919 * init_attempts_++;
@@ -207,10 +205,7 @@ TrackResult Tracking::initialize(Frame& frame) {
     count_failure(attempt.failure);
     if (attempt.failure == InitFailure::TooFewMatches) {
       // The reference has drifted out of view: start again from this frame.
-      initializer_.set_reference(frame);
-      waiting_.clear();
-      add_record(frame, false);
-      reference_record_index_ = records_.size() - 1;
+      replace_reference(frame);
     } else {
       if (config_.pose_frames_before_init) {
         std::lock_guard<std::mutex> lock(records_mutex_);
@@ -312,18 +307,67 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   last_frame_ = frame;
   last_frame_tracked_ = true;
   has_velocity_ = false;
-  pose_waiting_frames(*kf1, *kf2, ref.timestamp, frame.timestamp);
+  pose_waiting_frames(ref, *kf1, *kf2, frame.timestamp);
   lock.unlock();
   local_mapping_.insert(map, {kf1, kf2});
   return true;
 }
 
-void Tracking::pose_waiting_frames(const KeyFrame& first, const KeyFrame& second, double first_time,
+namespace {
+
+// Frames tracked backwards from the map's first keyframe reach this far back
+// in time at most: the frames kept for it cost memory (~0.2 MB each before
+// initialisation), and the view there has moved on.
+constexpr double kBackwardWindowS = 2.0;
+
+// The pose at `a` along the motion from a to b (a = 0: a, 1: b; outside
+// [0, 1] extrapolated at the same rates).
+Eigen::Isometry3d pose_along(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to, double a) {
+  const Eigen::AngleAxisd delta(Eigen::Quaterniond(to.linear() * from.linear().transpose()).normalized());
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(a * delta.angle(), delta.axis()).toRotationMatrix() * from.linear();
+  T.translation() = (1 - a) * from.translation() + a * to.translation();
+  return T;
+}
+
+}  // namespace
+
+void Tracking::replace_reference(const Frame& frame) {
+  if (config_.pose_frames_before_init && initializer_.has_reference()) {
+    for (WaitingFrame& w : waiting_) w.matches12.clear();
+    waiting_.push_back({reference_record_index_, initializer_.reference(), {}});
+    std::sort(waiting_.begin(), waiting_.end(), [](const WaitingFrame& a, const WaitingFrame& b) { return a.record < b.record; });
+    const double oldest = frame.timestamp - kBackwardWindowS;
+    waiting_.erase(std::remove_if(waiting_.begin(), waiting_.end(),
+                                  [&](const WaitingFrame& w) { return w.frame.timestamp < oldest; }),
+                   waiting_.end());
+  } else {
+    waiting_.clear();
+  }
+  initializer_.set_reference(frame);
+  add_record(frame, false);
+  reference_record_index_ = records_.size() - 1;
+}
+
+void Tracking::pose_waiting_frames(const Frame& reference, const KeyFrame& first, const KeyFrame& second,
                                    double second_time) {
   std::vector<WaitingFrame> waiting = std::move(waiting_);
   waiting_.clear();
-  const Eigen::Quaterniond q1(first.T_cw.linear()), q2(second.T_cw.linear());
+  const double first_time = reference.timestamp;
+  auto mark_posed = [&](const WaitingFrame& w) {
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    FrameRecord& r = records_[w.record];
+    r.tracked = true;
+    r.map = atlas_.active_map();
+    r.reference = local_keyframes_.front();
+    r.T_c_ref = w.frame.T_cw * first.T_cw.inverse();
+    ++stats_.frames_tracked;
+    --stats_.frames_not_initialized;
+    ++stats_.frames_posed_after_init;
+  };
+  // After the first keyframe: its matches to the frame.
   for (WaitingFrame& w : waiting) {
+    if (w.matches12.empty()) continue;
     Frame& f = w.frame;
     f.map_points.assign(f.size(), nullptr);
     f.outlier.assign(f.size(), false);
@@ -339,18 +383,61 @@ void Tracking::pose_waiting_frames(const KeyFrame& first, const KeyFrame& second
     // The motion over the initialiser's window (a second at most) is smooth:
     // the pose at the frame's time between the two keyframes is a close start.
     const double a = second_time > first_time ? (f.timestamp - first_time) / (second_time - first_time) : 0.5;
-    f.T_cw.linear() = q1.slerp(a, q2).toRotationMatrix();
-    f.T_cw.translation() = (1 - a) * first.T_cw.translation() + a * second.T_cw.translation();
+    f.T_cw = pose_along(first.T_cw, second.T_cw, a);
     if (optimize_pose(f) < config_.min_tracked_inliers) continue;
-    std::lock_guard<std::mutex> lock(records_mutex_);
-    FrameRecord& r = records_[w.record];
-    r.tracked = true;
-    r.map = atlas_.active_map();
-    r.reference = local_keyframes_.front();
-    r.T_c_ref = f.T_cw * first.T_cw.inverse();
-    ++stats_.frames_tracked;
-    --stats_.frames_not_initialized;
-    ++stats_.frames_posed_after_init;
+    mark_posed(w);
+  }
+  // Before it (earlier first frames were replaced): tracked backwards, frame
+  // by frame, with the constant-velocity model and the projection search.
+  Frame origin = reference;
+  origin.T_cw = first.T_cw;
+  origin.map_points = first.map_points;
+  origin.outlier.assign(origin.size(), false);
+  Frame next = origin;
+  // The first step back repeats the two keyframes' mean motion.
+  Eigen::Isometry3d next_next = second.T_cw;
+  double next_next_time = second_time;
+  size_t next_record = reference_record_index_;
+  for (auto it = waiting.rbegin(); it != waiting.rend(); ++it) {
+    if (!it->matches12.empty()) continue;
+    if (it->record + 1 != next_record) break;  // a frame missing in between (too few features)
+    Frame& f = it->frame;
+    // The motion from next_next to next, repeated over this frame's time step.
+    const double step = next_next_time > next.timestamp ? (next.timestamp - f.timestamp) / (next_next_time - next.timestamp) : 1.0;
+    f.T_cw = pose_along(next.T_cw, next_next, -step);
+    f.map_points.assign(f.size(), nullptr);
+    f.outlier.assign(f.size(), false);
+    constexpr double kRadius = 15.0;
+    int matches = search_by_projection(f, next, kRadius);
+    if (matches < 20) {
+      std::fill(f.map_points.begin(), f.map_points.end(), nullptr);
+      matches = search_by_projection(f, next, 2 * kRadius);
+    }
+    if (matches < 20 || optimize_pose(f) < config_.min_tracked_inliers) break;
+    // Each step keeps only what the last one matched; the first keyframe's
+    // points not matched yet are searched again from the refined pose.
+    for (size_t i = 0; i < f.size(); ++i)
+      if (f.outlier[i]) f.map_points[i].reset();
+    f.outlier.assign(f.size(), false);
+    std::unordered_set<const MapPoint*> matched;
+    for (const auto& mp : f.map_points)
+      if (mp) matched.insert(mp.get());
+    Frame rest = origin;
+    for (auto& mp : rest.map_points)
+      if (mp && matched.count(mp.get())) mp.reset();
+    const int more = search_by_projection(f, rest, kRadius);
+    const int inliers = optimize_pose(f);
+    if (std::getenv("AIE_SLAM_DEBUG"))
+      std::fprintf(stderr, "backward frame %llu: %d + %d matches, %d inliers\n", (unsigned long long)f.id, matches, more, inliers);
+    if (inliers < config_.min_tracked_inliers) break;
+    mark_posed(*it);
+    for (size_t i = 0; i < f.size(); ++i)
+      if (f.outlier[i]) f.map_points[i].reset();
+    f.outlier.assign(f.size(), false);
+    next_next = next.T_cw;
+    next_next_time = next.timestamp;
+    next = f;
+    next_record = it->record;
   }
 }
 

@@ -24,11 +24,13 @@ struct Config {
   double init_min_parallax_deg = 1.0;
   int init_min_triangulated = 50;
   double init_max_window_s = 1.0;  // the first frame is replaced after this much time
-  // Once the map exists, the frames the initialiser matched to its first
-  // frame without initialising are posed against it (their matches to the
-  // first keyframe, a pose-only optimisation from the pose interpolated
-  // between the two keyframes), so the trajectory starts at the first
-  // keyframe, not at the second. false: ORB-SLAM's, which leaves them out.
+  // Once the map exists, the frames the initialiser waited through are
+  // posed against it: those matched to its first frame through the matches
+  // (from the pose interpolated between the two keyframes), the earlier ones
+  // (first frames replaced, up to 2 s back) by tracking backwards from the
+  // first keyframe. Nothing is added to the map. false: ORB-SLAM's, whose
+  // trajectory starts at the pair that initialised (slam/README.md, "The
+  // frames before the start").
   bool pose_frames_before_init = true;
   // Tracking
   int min_tracked_inliers = 30;  // local-map tracking below this counts as a failure

@@ -34,6 +34,7 @@ struct RunOptions {
 struct RunSummary {
   std::string metrics_json;  // what metrics.json holds
   int frames_total = 0, frames_tracked = 0, frames_skipped = 0, enhancement_failures = 0;
+  int frames_posed_after_init = 0;  // of frames_tracked: waited through by the initialiser, posed once a map existed
   double init_time_s = -1, tracking_duration_s = 0, fps = 0, peak_rss_mb = 0;
   int keyframes = 0, map_points = 0, maps = 0;
   // Threaded runs on recorded data: tracking waits for local mapping rather

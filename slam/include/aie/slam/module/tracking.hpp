@@ -62,8 +62,14 @@ class Tracking {
   void start_new_map();
   void add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref = Eigen::Isometry3d::Identity());
   void count_failure(InitFailure reason);
-  // Poses waiting_ against the new map's two keyframes; caller holds the map lock.
-  void pose_waiting_frames(const KeyFrame& first, const KeyFrame& second, double first_time, double second_time);
+  // Poses waiting_ against the new map's two keyframes: those matched to the
+  // first keyframe through the matches, the earlier ones by tracking
+  // backwards from it. Caller holds the map lock.
+  void pose_waiting_frames(const Frame& reference, const KeyFrame& first, const KeyFrame& second,
+                           double second_time);
+  // Makes `frame` the initialiser's reference; the old one and the frames
+  // matched to it stay in waiting_ for the backward tracking.
+  void replace_reference(const Frame& frame);
 
   Config config_;
   StepTimes& times_;
@@ -84,12 +90,14 @@ class Tracking {
   std::vector<std::shared_ptr<KeyFrame>> local_keyframes_;
   std::vector<std::shared_ptr<MapPoint>> local_points_;
   uint64_t init_attempts_ = 0;
-  // Frames matched to the initialiser's reference that did not initialise,
-  // with their records: posed once the map exists (Config::pose_frames_before_init).
+  // Frames since the map's start that did not initialise, with their
+  // records: posed once the map exists (Config::pose_frames_before_init).
   struct WaitingFrame {
     size_t record = 0;
     Frame frame;
-    std::vector<int> matches12;  // reference keypoint -> this frame's keypoint, -1 none
+    // Reference keypoint -> this frame's keypoint, -1 none; empty for frames
+    // before the reference (earlier references and the frames matched to them).
+    std::vector<int> matches12;
   };
   std::vector<WaitingFrame> waiting_;
 

@@ -307,7 +307,7 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   last_frame_ = frame;
   last_frame_tracked_ = true;
   has_velocity_ = false;
-  pose_waiting_frames(ref, *kf1, *kf2, frame.timestamp);
+  pose_waiting_frames(ref, kf1, kf2, frame.timestamp);
   lock.unlock();
   local_mapping_.insert(map, {kf1, kf2});
   return true;
@@ -316,12 +316,12 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
 namespace {
 
 // Frames tracked backwards from the map's first keyframe reach this far back
-// in time at most: the frames kept for it cost memory (~0.2 MB each before
+// in time at most: the frames kept for it cost memory (~0.3 MB each before
 // initialisation), and the view there has moved on.
 constexpr double kBackwardWindowS = 2.0;
 
-// The pose at `a` along the motion from a to b (a = 0: a, 1: b; outside
-// [0, 1] extrapolated at the same rates).
+// The pose a of the way along the motion from `from` to `to` (0: from, 1:
+// to; outside [0, 1] extrapolated at the same rates).
 Eigen::Isometry3d pose_along(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to, double a) {
   const Eigen::AngleAxisd delta(Eigen::Quaterniond(to.linear() * from.linear().transpose()).normalized());
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -349,8 +349,10 @@ void Tracking::replace_reference(const Frame& frame) {
   reference_record_index_ = records_.size() - 1;
 }
 
-void Tracking::pose_waiting_frames(const Frame& reference, const KeyFrame& first, const KeyFrame& second,
-                                   double second_time) {
+void Tracking::pose_waiting_frames(const Frame& reference, const std::shared_ptr<KeyFrame>& first_keyframe,
+                                   const std::shared_ptr<KeyFrame>& second_keyframe, double second_time) {
+  const KeyFrame& first = *first_keyframe;
+  const KeyFrame& second = *second_keyframe;
   std::vector<WaitingFrame> waiting = std::move(waiting_);
   waiting_.clear();
   const double first_time = reference.timestamp;
@@ -359,7 +361,7 @@ void Tracking::pose_waiting_frames(const Frame& reference, const KeyFrame& first
     FrameRecord& r = records_[w.record];
     r.tracked = true;
     r.map = atlas_.active_map();
-    r.reference = local_keyframes_.front();
+    r.reference = first_keyframe;
     r.T_c_ref = w.frame.T_cw * first.T_cw.inverse();
     ++stats_.frames_tracked;
     --stats_.frames_not_initialized;
@@ -416,9 +418,7 @@ void Tracking::pose_waiting_frames(const Frame& reference, const KeyFrame& first
     if (matches < 20 || optimize_pose(f) < config_.min_tracked_inliers) break;
     // Each step keeps only what the last one matched; the first keyframe's
     // points not matched yet are searched again from the refined pose.
-    for (size_t i = 0; i < f.size(); ++i)
-      if (f.outlier[i]) f.map_points[i].reset();
-    f.outlier.assign(f.size(), false);
+    discard_outliers(f);
     std::unordered_set<const MapPoint*> matched;
     for (const auto& mp : f.map_points)
       if (mp) matched.insert(mp.get());
@@ -431,9 +431,7 @@ void Tracking::pose_waiting_frames(const Frame& reference, const KeyFrame& first
       std::fprintf(stderr, "backward frame %llu: %d + %d matches, %d inliers\n", (unsigned long long)f.id, matches, more, inliers);
     if (inliers < config_.min_tracked_inliers) break;
     mark_posed(*it);
-    for (size_t i = 0; i < f.size(); ++i)
-      if (f.outlier[i]) f.map_points[i].reset();
-    f.outlier.assign(f.size(), false);
+    discard_outliers(f);
     next_next = next.T_cw;
     next_next_time = next.timestamp;
     next = f;

@@ -65,8 +65,8 @@ class Tracking {
   // Poses waiting_ against the new map's two keyframes: those matched to the
   // first keyframe through the matches, the earlier ones by tracking
   // backwards from it. Caller holds the map lock.
-  void pose_waiting_frames(const Frame& reference, const KeyFrame& first, const KeyFrame& second,
-                           double second_time);
+  void pose_waiting_frames(const Frame& reference, const std::shared_ptr<KeyFrame>& first,
+                           const std::shared_ptr<KeyFrame>& second, double second_time);
   // Makes `frame` the initialiser's reference; the old one and the frames
   // matched to it stay in waiting_ for the backward tracking.
   void replace_reference(const Frame& frame);

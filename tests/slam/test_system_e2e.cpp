@@ -320,6 +320,47 @@ TEST(SystemEndToEnd, AMapOverTheFinalBaBoundSkipsItAndSaysSo) {
     ASSERT_TRUE(a.trajectory[i].T_world_cam.matrix() == b.trajectory[i].T_world_cam.matrix()) << "frame " << i;
 }
 
+// A vehicle that hovers for 4 s before it moves: every two-view attempt fails
+// for parallax and the initialiser replaces its first frame each second.
+// Once the loop has started the map, the hovering frames are tracked
+// backwards from its first keyframe, at most 2 s back (the frames kept for
+// it cost memory), and come out where that keyframe is; ORB-SLAM3's rule
+// (off) poses none of them.
+TEST(SystemEndToEnd, AHoveringStartIsTrackedBackTwoSecondsAtMost) {
+  constexpr int kHover = 80, kMove = 40;
+  auto run_hover = [&](bool pose_before) {
+    Config config;
+    config.deterministic = true;
+    config.pose_frames_before_init = pose_before;
+    System slam(test::test_camera(), config);
+    const Sequence& seq = sequence();
+    for (int i = 0; i < kHover; ++i) slam.track(seq.images[0], 0.05 * i);
+    for (int i = 0; i < kMove; ++i) slam.track(seq.images[i], 0.05 * (kHover + i));
+    slam.shutdown();
+    return RunResult{slam.trajectory(), slam.stats()};
+  };
+  const RunResult on = run_hover(true), off = run_hover(false);
+  ASSERT_GT(on.stats.init_time_s, 0.05 * kHover) << "it started while hovering";
+  EXPECT_EQ(on.stats.init_time_s, off.stats.init_time_s);
+  EXPECT_EQ(off.stats.frames_posed_after_init, 0);
+  EXPECT_EQ(on.stats.frames_tracked, off.stats.frames_tracked + on.stats.frames_posed_after_init);
+  // The first keyframe is at most init_max_window_s (1 s) before the frame
+  // that started the map, and the walk goes 2 s further back at most.
+  const double hover_end = 0.05 * (kHover - 1);
+  std::vector<Eigen::Vector3d> hovering;
+  for (const auto& p : on.trajectory) {
+    EXPECT_GE(p.timestamp, on.stats.init_time_s - 3.0 - 1e-9);
+    if (p.timestamp <= hover_end + 1e-9) hovering.push_back(p.T_world_cam.translation());
+  }
+  ASSERT_GE(hovering.size(), 20u) << "the walk back through the hovering frames stopped early";
+  // One place: every hovering pose within 1% of the moving part's path of the first.
+  const double path = path_length(off.trajectory);
+  ASSERT_GT(path, 0.0);
+  for (const auto& c : hovering) EXPECT_LT((c - hovering.front()).norm(), 0.01 * path);
+  std::printf("hover: init %.2f s, %zu hovering frames posed of %d, spread bound %.4f\n", on.stats.init_time_s,
+              hovering.size(), on.stats.frames_posed_after_init, 0.01 * path);
+}
+
 TEST(SystemEndToEnd, ASequenceThatNeverInitialisesEndsWithAReport) {
   System slam(test::test_camera(), Config{});
   const cv::Mat blank(480, 640, CV_8U, cv::Scalar(90));

@@ -315,6 +315,22 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
 
 namespace {
 
+constexpr int kMinProjectionMatches = 20;
+constexpr double kProjectionRadiusPx = 15.0;
+
+// The last frame's points projected with frame.T_cw and matched within 15 px
+// of where they land, or 30 px when that finds under kMinProjectionMatches
+// (ORB-SLAM's motion-model search). Returns the matches.
+int match_last_frame(Frame& frame, const Frame& last) {
+  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+  int matches = search_by_projection(frame, last, kProjectionRadiusPx);
+  if (matches < kMinProjectionMatches) {
+    std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+    matches = search_by_projection(frame, last, 2 * kProjectionRadiusPx);
+  }
+  return matches;
+}
+
 // Frames tracked backwards from the map's first keyframe reach this far back
 // in time at most: the frames kept for it cost memory (~0.3 MB each before
 // initialisation), and the view there has moved on.
@@ -399,23 +415,17 @@ void Tracking::pose_waiting_frames(const Frame& reference, const std::shared_ptr
   // The first step back repeats the two keyframes' mean motion.
   Eigen::Isometry3d next_next = second.T_cw;
   double next_next_time = second_time;
-  size_t next_record = reference_record_index_;
+  // Every frame from the earliest kept to the reference is in `waiting` (a
+  // frame with too few features empties it), so each step back is one frame.
   for (auto it = waiting.rbegin(); it != waiting.rend(); ++it) {
     if (!it->matches12.empty()) continue;
-    if (it->record + 1 != next_record) break;  // a frame missing in between (too few features)
     Frame& f = it->frame;
     // The motion from next_next to next, repeated over this frame's time step.
     const double step = next_next_time > next.timestamp ? (next.timestamp - f.timestamp) / (next_next_time - next.timestamp) : 1.0;
     f.T_cw = pose_along(next.T_cw, next_next, -step);
-    f.map_points.assign(f.size(), nullptr);
     f.outlier.assign(f.size(), false);
-    constexpr double kRadius = 15.0;
-    int matches = search_by_projection(f, next, kRadius);
-    if (matches < 20) {
-      std::fill(f.map_points.begin(), f.map_points.end(), nullptr);
-      matches = search_by_projection(f, next, 2 * kRadius);
-    }
-    if (matches < 20 || optimize_pose(f) < config_.min_tracked_inliers) break;
+    const int matches = match_last_frame(f, next);
+    if (matches < kMinProjectionMatches || optimize_pose(f) < config_.min_tracked_inliers) break;
     // Each step keeps only what the last one matched; the first keyframe's
     // points not matched yet are searched again from the refined pose.
     discard_outliers(f);
@@ -425,7 +435,7 @@ void Tracking::pose_waiting_frames(const Frame& reference, const std::shared_ptr
     Frame rest = origin;
     for (auto& mp : rest.map_points)
       if (mp && matched.count(mp.get())) mp.reset();
-    const int more = search_by_projection(f, rest, kRadius);
+    const int more = search_by_projection(f, rest, kProjectionRadiusPx);
     const int inliers = optimize_pose(f);
     if (std::getenv("AIE_SLAM_DEBUG"))
       std::fprintf(stderr, "backward frame %llu: %d + %d matches, %d inliers\n", (unsigned long long)f.id, matches, more, inliers);
@@ -435,7 +445,6 @@ void Tracking::pose_waiting_frames(const Frame& reference, const std::shared_ptr
     next_next = next.T_cw;
     next_next_time = next.timestamp;
     next = f;
-    next_record = it->record;
   }
 }
 
@@ -450,14 +459,7 @@ void Tracking::discard_outliers(Frame& frame) {
 
 bool Tracking::track_with_motion_model(Frame& frame) {
   frame.T_cw = velocity_ * last_frame_.T_cw;
-  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
-  constexpr double kRadius = 15.0;
-  int matches = search_by_projection(frame, last_frame_, kRadius);
-  if (matches < 20) {
-    std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
-    matches = search_by_projection(frame, last_frame_, 2 * kRadius);
-  }
-  if (matches < 20) return false;
+  if (match_last_frame(frame, last_frame_) < kMinProjectionMatches) return false;
   optimize_pose(frame);
   discard_outliers(frame);
   return frame.matched_inliers() >= 10;

@@ -15,3 +15,9 @@ Camera.width: 640
 Camera.height: 480
 Camera.fps: 20
 Camera.RGB: 1
+# ORB extractor, as in an ORB-SLAM3 settings file (a mission's slam {} overrides).
+ORBextractor.nFeatures: 1000
+ORBextractor.scaleFactor: 1.2
+ORBextractor.nLevels: 8
+ORBextractor.iniThFAST: 20
+ORBextractor.minThFAST: 7

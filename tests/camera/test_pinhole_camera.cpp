@@ -1,7 +1,11 @@
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/camera/orbslam_settings.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
 
 #include <cstdio>
 #include <string>
@@ -135,4 +139,101 @@ TEST(CameraYaml, ErrorsNameTheFileAndTheKey) {
 
   EXPECT_NE(error_of("no_such_file.yaml").find("not found"), std::string::npos);
   EXPECT_NE(error_of("not_yaml.yaml").find("not_yaml.yaml"), std::string::npos);
+}
+
+namespace {
+
+std::string settings_error_of(const std::string& yaml_tail) {
+  const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_bad_settings.yaml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(("%YAML:1.0\nCamera.fx: 500\nCamera.fy: 500\nCamera.cx: 320\nCamera.cy: 240\n"
+                "Camera.width: 640\nCamera.height: 480\nCamera.fps: 20\n" + yaml_tail).c_str(), f);
+    std::fclose(f);
+  }
+  try {
+    aie::camera::load_orbslam_settings(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Intensity-weighted centroid of a single-channel float image.
+cv::Point2d centroid(const cv::Mat& img) {
+  double sum = 0, sx = 0, sy = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const double v = img.at<float>(y, x);
+      sum += v;
+      sx += v * x;
+      sy += v * y;
+    }
+  return {sx / sum, sy / sum};
+}
+
+}  // namespace
+
+TEST(OrbSlamSettings, ReadsTheOrbExtractorAndResizeKeysOfAWholeSettingsFile) {
+  const auto s = aie::camera::load_orbslam_settings(kFixtures + "orbslam3_settings.yaml");
+  EXPECT_EQ(s.orb.features, 1500);
+  EXPECT_EQ(s.orb.levels, 6);
+  EXPECT_DOUBLE_EQ(*s.orb.scale_factor, 1.25);
+  EXPECT_EQ(s.orb.ini_fast, 18);
+  EXPECT_EQ(s.orb.min_fast, 6);
+  EXPECT_EQ(s.new_width, 480);
+  EXPECT_EQ(s.new_height, 360);
+  EXPECT_TRUE(s.resizes(aie::camera::load_camera_yaml(kFixtures + "orbslam3_settings.yaml")));
+}
+
+TEST(OrbSlamSettings, AbsentKeysStayUnset) {
+  // EuRoC-style: a new width only; no ORB keys.
+  const auto v1 = aie::camera::load_orbslam_settings(kFixtures + "orbslam3_v1.yaml");
+  EXPECT_FALSE(v1.orb.features || v1.orb.levels || v1.orb.scale_factor || v1.orb.ini_fast || v1.orb.min_fast);
+  EXPECT_EQ(v1.new_width, 600);
+  EXPECT_FALSE(v1.new_height);
+  const auto old = aie::camera::load_orbslam_settings(kFixtures + "orbslam3_old.yaml");
+  EXPECT_EQ(old.orb.features, 1000);
+  EXPECT_FALSE(old.orb.levels);
+  EXPECT_FALSE(old.resizes(aie::camera::load_camera_yaml(kFixtures + "orbslam3_old.yaml")));
+}
+
+TEST(OrbSlamSettings, BadValuesNameTheFileAndTheKey) {
+  const std::string few = settings_error_of("ORBextractor.nFeatures: 50\n");
+  EXPECT_NE(few.find("test_camera_bad_settings.yaml"), std::string::npos) << few;
+  EXPECT_NE(few.find("'ORBextractor.nFeatures' is 50; it must be in 100-20000"), std::string::npos) << few;
+  EXPECT_NE(settings_error_of("ORBextractor.nLevels: 2.5\n").find("'ORBextractor.nLevels' must be an integer"),
+            std::string::npos);
+  EXPECT_NE(settings_error_of("ORBextractor.scaleFactor: \"big\"\n").find("'ORBextractor.scaleFactor' is not a number"),
+            std::string::npos);
+  EXPECT_NE(settings_error_of("ORBextractor.scaleFactor: 3.0\n").find("must be in 1.05-2"), std::string::npos);
+  EXPECT_NE(settings_error_of("ORBextractor.iniThFAST: 5\nORBextractor.minThFAST: 9\n")
+                .find("'ORBextractor.minThFAST' must not exceed ORBextractor.iniThFAST"),
+            std::string::npos);
+  EXPECT_NE(settings_error_of("Camera.newWidth: 0\n").find("'Camera.newWidth' is 0"), std::string::npos);
+  EXPECT_EQ(settings_error_of("ORBextractor.nFeatures: 1000\n"), "");
+}
+
+// A point's pixel in a frame shrunk by cv::resize is where the resized
+// camera projects the point: the calibration follows the images.
+TEST(OrbSlamSettings, TheResizedCameraProjectsWhereCvResizeMovesThePixels) {
+  const PinholeCamera cam = aie::camera::paper_camera(false);
+  const Eigen::Vector3d point(-0.21, 0.13, 1.7);
+  const Eigen::Vector2d px = cam.project(point);
+  cv::Mat img(cam.height, cam.width, CV_32F);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x)
+      img.at<float>(y, x) = static_cast<float>(std::exp(-((x - px.x()) * (x - px.x()) + (y - px.y()) * (y - px.y())) / 18.0));
+  for (const cv::Size size : {cv::Size(480, 360), cv::Size(320, 240), cv::Size(800, 500)}) {
+    cv::Mat small;
+    cv::resize(img, small, size, 0, 0, cv::INTER_LINEAR);
+    const cv::Point2d seen = centroid(small);
+    const PinholeCamera r = aie::camera::resized_camera(cam, size.width, size.height);
+    EXPECT_EQ(r.width, size.width);
+    EXPECT_EQ(r.height, size.height);
+    const Eigen::Vector2d predicted = r.project(point);
+    // Scaling cx, cy alone (no pixel-centre shift) is 0.1-0.25 px off here.
+    EXPECT_NEAR(predicted.x(), seen.x, 0.03) << size;
+    EXPECT_NEAR(predicted.y(), seen.y, 0.03) << size;
+  }
 }

@@ -164,6 +164,97 @@ TEST(RunE2E, TheMissionsInitFeatureFactorReachesTheInitialiser) {
   EXPECT_GT(first_frame_features(three.out_dir), 2000);
 }
 
+// The normal loop's camera.yaml with ORB-SLAM3 settings keys appended, as a
+// --camera file.
+std::string camera_with(const std::string& name, const std::string& keys) {
+  const fs::path path = work_dir() / (name + ".yaml");
+  std::ofstream(path.string()) << slurp(normal_sequence() / "camera.yaml") << keys;
+  return path.string();
+}
+
+// The features column of frames.csv's last row.
+int last_frame_features(const fs::path& out_dir) {
+  std::ifstream csv((out_dir / "frames.csv").string());
+  std::string line, last, cell;
+  while (std::getline(csv, line))
+    if (!line.empty()) last = line;
+  std::stringstream cells(last);
+  for (int column = 0; column <= 6; ++column) std::getline(cells, cell, ',');
+  return std::stoi(cell);
+}
+
+// An ORB-SLAM3 settings file configures the ORB extractor as it did in
+// ORB-SLAM3; a mission that sets a value overrides the file's, and metrics.json
+// says what was used.
+TEST(RunE2E, TheCameraFilesOrbExtractorKeysApplyUnlessTheMissionSetsThem) {
+  const std::string camera = camera_with("orb_keys", "ORBextractor.nFeatures: 600\nORBextractor.nLevels: 6\n");
+  auto from_file = options(normal_sequence(), "orb_from_file");
+  from_file.camera = camera;
+  auto from_mission = options(normal_sequence(), "orb_from_mission", mission_with_slam("orb800", "features: 800"));
+  from_mission.camera = camera;
+  auto plain = options(normal_sequence(), "orb_plain");
+  from_file.max_frames = from_mission.max_frames = plain.max_frames = 20;
+  const auto a = aie::pipeline::run(from_file);
+  const auto b = aie::pipeline::run(from_mission);
+  const auto c = aie::pipeline::run(plain);
+  ASSERT_GE(a.init_time_s, 0.0);
+  ASSERT_GE(b.init_time_s, 0.0);
+  // Tracking frames extract the configured count (the quadtree keeps at most that many).
+  EXPECT_LE(last_frame_features(from_file.out_dir), 600);
+  EXPECT_GT(last_frame_features(from_file.out_dir), 450);
+  EXPECT_LE(last_frame_features(from_mission.out_dir), 800);
+  EXPECT_GT(last_frame_features(from_mission.out_dir), 650);
+  EXPECT_GT(last_frame_features(plain.out_dir), 850);
+  EXPECT_NE(a.metrics_json.find("\"orb\":{\"features\":600,\"levels\":6,"), std::string::npos) << a.metrics_json;
+  EXPECT_NE(b.metrics_json.find("\"orb\":{\"features\":800,\"levels\":6,"), std::string::npos) << b.metrics_json;
+  EXPECT_NE(c.metrics_json.find("\"orb\":{\"features\":1000,\"levels\":8,"), std::string::npos) << c.metrics_json;
+}
+
+// Camera.newWidth / newHeight: the SLAM tracks frames resized to that size
+// with the calibration scaled to them, as ORB-SLAM3 does.
+TEST(RunE2E, CameraNewWidthAndHeightResizeTheFramesForTheSlam) {
+  auto o = options(normal_sequence(), "resized");
+  o.camera = camera_with("resize_keys", "Camera.newWidth: 480\nCamera.newHeight: 360\n");
+  const auto s = aie::pipeline::run(o);
+  EXPECT_NE(s.metrics_json.find("\"slam_image_size\":[480, 360]"), std::string::npos) << s.metrics_json;
+  EXPECT_GE(s.frames_tracked, 85);
+  ASSERT_TRUE(s.has_ate);
+  EXPECT_LT(s.ate.ate.rms, 0.01 * s.distance_travelled_m) << "ATE RMS " << s.ate.ate.rms;
+  ASSERT_TRUE(s.has_init_error);
+  EXPECT_LT(s.init_error.direction_deg, 5.0);
+}
+
+// A camera file that calibrates another size than the frames': resizing would
+// hide it, so the run stops naming the frame and the file.
+TEST(RunE2E, AResizeFromAnotherSizeThanTheFramesStopsTheRun) {
+  auto o = options(normal_sequence(), "resize_wrong_size");
+  std::string yaml = slurp(normal_sequence() / "camera.yaml");
+  yaml.replace(yaml.find("Camera.width: 640"), 17, "Camera.width: 752");
+  const fs::path path = work_dir() / "wrong_size.yaml";
+  std::ofstream(path.string()) << yaml << "Camera.newWidth: 600\n";
+  o.camera = path.string();
+  try {
+    aie::pipeline::run(o);
+    FAIL() << "640x480 frames were resized as if 752x480";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the frame is 640x480 but " + path.string() + " calibrates 752x480"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(RunE2E, ABadOrbExtractorValueInTheCameraFileStopsTheRunNamingIt) {
+  auto o = options(normal_sequence(), "orb_bad");
+  o.camera = camera_with("orb_bad", "ORBextractor.nFeatures: 20\n");
+  try {
+    aie::pipeline::run(o);
+    FAIL() << "a camera file with 20 features was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("orb_bad.yaml: key 'ORBextractor.nFeatures' is 20"), std::string::npos)
+        << e.what();
+  }
+}
+
 // A parallax no 20-frame stretch of the loop reaches (10 deg) refuses every
 // two-view attempt for low parallax; the default initialises.
 TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {

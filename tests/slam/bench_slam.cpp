@@ -12,10 +12,12 @@
 #include <fstream>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include "aie/camera/orbslam_settings.hpp"
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
 #ifdef AIE_HAVE_SIM
@@ -190,16 +192,30 @@ int main(int argc, char** argv) {
     Sequence seq;
     aie::camera::PinholeCamera camera = aie::slam::test::test_camera();
     std::unique_ptr<aie::slam::test::SyntheticRoom> room;
+    aie::camera::OrbSlamSettings settings;
+    bool resize = false;
     if (!tum.empty()) {
       seq = read_tum(tum);
-      camera = aie::camera::load_camera_yaml(camera_file.empty() ? tum + "/camera.yaml" : camera_file);
+      const std::string camera_path = camera_file.empty() ? tum + "/camera.yaml" : camera_file;
+      camera = aie::camera::load_camera_yaml(camera_path);
+      // As aie run: the settings file's ORBextractor.* and resize keys apply.
+      settings = aie::camera::load_orbslam_settings(camera_path);
+      resize = settings.resizes(camera);
+      if (resize)
+        camera = aie::camera::resized_camera(camera, settings.new_width.value_or(camera.width),
+                                             settings.new_height.value_or(camera.height));
     } else {
       room = std::make_unique<aie::slam::test::SyntheticRoom>(8, 8, 3, 7);
       seq.truth = aie::slam::test::circle_trajectory(synthetic, camera.fps, 1.0, 20.0);
       for (const auto& p : seq.truth) seq.timestamps.push_back(p.timestamp);
     }
     aie::slam::Config config;
-    config.features = features;
+    // --features given wins over the file's ORBextractor.nFeatures.
+    config.features = vm["features"].defaulted() && settings.orb.features ? *settings.orb.features : features;
+    config.levels = settings.orb.levels.value_or(config.levels);
+    config.scale_factor = settings.orb.scale_factor.value_or(config.scale_factor);
+    config.ini_fast = settings.orb.ini_fast.value_or(config.ini_fast);
+    config.min_fast = settings.orb.min_fast.value_or(config.min_fast);
     config.deterministic = deterministic;
     config.local_ba_window = ba_window;
     config.local_ba_iterations = ba_iterations;
@@ -220,6 +236,7 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < seq.timestamps.size(); ++i) {
       cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], color ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
       if (image.empty()) throw std::runtime_error(seq.images[i] + ": cannot read image");
+      if (resize) cv::resize(image, image, cv::Size(camera.width, camera.height), 0, 0, cv::INTER_LINEAR);
       const auto t0 = std::chrono::steady_clock::now();
       const double cpu0 = thread_cpu_ms();
       const auto r = slam.track(image, seq.timestamps[i]);

@@ -11,7 +11,9 @@
 
 #include <boost/filesystem.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "aie/camera/orbslam_settings.hpp"
 #include "aie/camera/pinhole_camera.hpp"
 #include "aie/dataset/sequence.hpp"
 #include "aie/eval/trajectory.hpp"
@@ -74,19 +76,51 @@ aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mis
   }
   if (seq.camera()) {
     source = (fs::path(o.dataset) / "camera.yaml").string();
+    if (!fs::is_regular_file(source)) source = (fs::path(o.dataset) / "camera.yml").string();
     return *seq.camera();
   }
   throw std::runtime_error("no camera: give --camera FILE, set camera in the mission, or put a camera.yaml in " +
                            o.dataset);
 }
 
-aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o) {
+// ORB settings in the order of precedence: the mission's slam {} where it
+// sets them, else the camera file's ORBextractor.* (an ORB-SLAM3 settings
+// file configures the features as it did in ORB-SLAM3), else the core's
+// defaults. Each mission value that overrides a different file value is
+// said in `notes`.
+void apply_orb_settings(const aie::v1::SlamSettings& s, const aie::camera::OrbExtractorSettings& file,
+                        const std::string& file_path, aie::slam::Config& c, std::vector<std::string>& notes) {
+  auto pick = [&](auto& target, const auto& from_file, auto mission_value, bool mission_set, const char* mission_key,
+                  const char* file_key) {
+    if (from_file) target = *from_file;
+    if (!mission_set) return;
+    if (from_file && *from_file != mission_value) {
+      std::ostringstream note;
+      note << "mission slam." << mission_key << " " << mission_value << " overrides " << file_key << " "
+           << *from_file << " in " << file_path;
+      notes.push_back(note.str());
+    }
+    target = mission_value;
+  };
+  pick(c.features, file.features, s.features(), s.features() != 0, "features", "ORBextractor.nFeatures");
+  pick(c.levels, file.levels, s.pyramid_levels(), s.pyramid_levels() != 0, "pyramid_levels", "ORBextractor.nLevels");
+  pick(c.scale_factor, file.scale_factor, s.scale_factor(), s.scale_factor() > 0, "scale_factor",
+       "ORBextractor.scaleFactor");
+  pick(c.ini_fast, file.ini_fast, s.ini_fast_threshold(), s.ini_fast_threshold() != 0, "ini_fast_threshold",
+       "ORBextractor.iniThFAST");
+  pick(c.min_fast, file.min_fast, s.min_fast_threshold(), s.min_fast_threshold() != 0, "min_fast_threshold",
+       "ORBextractor.minThFAST");
+  if (c.min_fast > c.ini_fast)
+    throw std::runtime_error("ORB FAST thresholds: min " + std::to_string(c.min_fast) + " exceeds ini " +
+                             std::to_string(c.ini_fast) + " once the mission (slam.*_fast_threshold) and " +
+                             file_path + " (ORBextractor.*ThFAST) are combined");
+}
+
+aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o,
+                              const aie::camera::OrbExtractorSettings& file_orb, const std::string& file_path,
+                              std::vector<std::string>& notes) {
   aie::slam::Config c;
-  if (s.features()) c.features = s.features();
-  if (s.pyramid_levels()) c.levels = s.pyramid_levels();
-  if (s.scale_factor() > 0) c.scale_factor = s.scale_factor();
-  if (s.ini_fast_threshold()) c.ini_fast = s.ini_fast_threshold();
-  if (s.min_fast_threshold()) c.min_fast = s.min_fast_threshold();
+  apply_orb_settings(s, file_orb, file_path, c, notes);
   if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
   if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
   if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
@@ -125,7 +159,15 @@ RunSummary run(const RunOptions& o) {
   dopts.skip_bad_frames = o.skip_bad_frames;
   auto seq = aie::dataset::open_sequence(o.dataset, dopts);
   std::string camera_source;
-  const auto camera = pick_camera(o, mission, *seq, camera_source);
+  const auto source_camera = pick_camera(o, mission, *seq, camera_source);
+  // The settings file's other keys: Camera.newWidth/newHeight resize every
+  // frame before the SLAM (after the enhancers, which see the images as
+  // recorded), and ORBextractor.* configure the features.
+  const auto settings = aie::camera::load_orbslam_settings(camera_source);
+  const bool resize = settings.resizes(source_camera);
+  const auto camera = resize ? aie::camera::resized_camera(source_camera, settings.new_width.value_or(source_camera.width),
+                                                           settings.new_height.value_or(source_camera.height))
+                             : source_camera;
 
   fs::create_directories(o.out_dir);
   const fs::path out(o.out_dir);
@@ -134,7 +176,10 @@ RunSummary run(const RunOptions& o) {
   if (!frames_csv) throw std::runtime_error((out / "frames.csv").string() + ": cannot write");
   frames_csv << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,error\n";
 
-  const auto cfg = slam_config(mission.config.slam(), o);
+  std::vector<std::string> notes;
+  const auto cfg = slam_config(mission.config.slam(), o, settings.orb, camera_source, notes);
+  if (!o.quiet)
+    for (const auto& note : notes) std::cerr << "aie run: " << note << '\n';
   aie::slam::System slam(camera, cfg);
 
   const auto t_start = std::chrono::steady_clock::now();
@@ -154,7 +199,16 @@ RunSummary run(const RunOptions& o) {
     }
     if (!enh.label.empty()) ++sum.labels[enh.label];
     const auto t0 = std::chrono::steady_clock::now();
-    const auto tr = slam.track(enh.image, frame.timestamp);
+    cv::Mat slam_image = enh.image;
+    if (resize) {
+      // Only frames of the calibrated size: resizing any other would hide a wrong camera file.
+      if (enh.image.cols != source_camera.width || enh.image.rows != source_camera.height)
+        throw std::runtime_error(frame.path + ": the frame is " + std::to_string(enh.image.cols) + "x" +
+                                 std::to_string(enh.image.rows) + " but " + camera_source + " calibrates " +
+                                 std::to_string(source_camera.width) + "x" + std::to_string(source_camera.height));
+      cv::resize(enh.image, slam_image, cv::Size(camera.width, camera.height), 0, 0, cv::INTER_LINEAR);
+    }
+    const auto tr = slam.track(slam_image, frame.timestamp);
     const double slam_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (o.save_enhanced) {
       std::ostringstream name;
@@ -227,6 +281,7 @@ RunSummary run(const RunOptions& o) {
   m.add("mission", mission.config.name())
       .add("dataset", o.dataset)
       .add("camera", camera_source)
+      .raw("slam_image_size", "[" + std::to_string(camera.width) + ", " + std::to_string(camera.height) + "]")
       .add("frames_total", sum.frames_total)
       .add("frames_tracked", sum.frames_tracked)
       .add("frames_posed_after_init", sum.frames_posed_after_init)
@@ -249,6 +304,13 @@ RunSummary run(const RunOptions& o) {
       .add("local_ba_cut_short", stats.local_ba_aborted)
       .add("final_ba_iterations", cfg.final_ba_iterations)
       .add("final_ba_skipped_maps", stats.final_ba_skipped_maps);
+  JsonObject orb;
+  orb.add("features", cfg.features)
+      .add("levels", cfg.levels)
+      .add("scale_factor", cfg.scale_factor)
+      .add("ini_fast", cfg.ini_fast)
+      .add("min_fast", cfg.min_fast);
+  m.add("orb", orb);
   // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
   // tracking waiting for local mapping).
   JsonObject steps;

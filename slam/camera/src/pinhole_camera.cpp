@@ -1,5 +1,7 @@
 #include "aie/camera/pinhole_camera.hpp"
 
+#include "yaml_keys.hpp"
+
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
@@ -9,11 +11,13 @@
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
-#include <sys/stat.h>
 
 namespace aie::camera {
 
 namespace {
+
+using detail::read_number;
+using detail::where;
 
 // Normalised image coordinates (x/z, y/z) -> distorted normalised coordinates.
 Eigen::Vector2d distort_normalised(const PinholeCamera& c, const Eigen::Vector2d& n) {
@@ -36,22 +40,6 @@ Eigen::Matrix2d distort_jacobian(const PinholeCamera& c, const Eigen::Vector2d& 
   J(1, 0) = y * dradial_dr2 * 2.0 * x + c.p1 * 2.0 * x + 2.0 * c.p2 * y;
   J(1, 1) = radial + y * dradial_dr2 * 2.0 * y + c.p1 * 6.0 * y + 2.0 * c.p2 * x;
   return J;
-}
-
-std::string where(const std::string& path, const std::string& key) {
-  return "camera calibration " + path + ": key '" + key + "'";
-}
-
-// Reads a number; `present` tells whether the key existed at all.
-bool read_number(const cv::FileStorage& fs, const std::string& path, const std::string& key,
-                 double& out) {
-  const cv::FileNode node = fs[key];
-  if (node.empty() || node.isNone()) return false;
-  if (!node.isReal() && !node.isInt())
-    throw std::runtime_error(where(path, key) + " is not a number");
-  out = static_cast<double>(node);
-  if (!std::isfinite(out)) throw std::runtime_error(where(path, key) + " is not finite");
-  return true;
 }
 
 // Reads the first present key of `keys`; throws naming all of them when none is present.
@@ -120,16 +108,7 @@ Eigen::Vector3d PinholeCamera::unproject(const Eigen::Vector2d& distorted_px) co
 }
 
 PinholeCamera load_camera_yaml(const std::string& path) {
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0)
-    throw std::runtime_error("camera calibration " + path + ": file not found");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML))
-      throw std::runtime_error("camera calibration " + path + ": cannot be opened as YAML");
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("camera calibration " + path + ": not valid YAML (" + e.msg + ")");
-  }
+  const cv::FileStorage fs = detail::open_yaml(path);
   const cv::FileNode type = fs["Camera.type"];
   if (!type.empty() && type.isString()) {
     const std::string t = static_cast<std::string>(type);

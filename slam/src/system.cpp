@@ -38,6 +38,8 @@ Config checked(Config c) {
     throw std::invalid_argument("slam config: revisit_max_angle_deg must be in (0, 90)");
   if (!(c.init_min_parallax_deg > 0 && c.init_min_parallax_deg < 90))
     throw std::invalid_argument("slam config: init_min_parallax_deg must be in (0, 90)");
+  if (!(c.init_min_parallax_deg_enhanced >= 0 && c.init_min_parallax_deg_enhanced < 90))
+    throw std::invalid_argument("slam config: init_min_parallax_deg_enhanced must be in [0, 90)");
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");
@@ -88,7 +90,7 @@ System::System(const aie::camera::PinholeCamera& camera, const Config& config)
 
 System::~System() { shutdown(); }
 
-TrackResult System::track(const cv::Mat& image, double timestamp) {
+TrackResult System::track(const cv::Mat& image, double timestamp, const FrameInfo& info) {
   Impl& s = *impl_;
   if (s.shut_down) throw std::logic_error("System::track after shutdown()");
   if (image.empty()) throw std::invalid_argument("System::track: empty image");
@@ -128,6 +130,7 @@ TrackResult System::track(const cv::Mat& image, double timestamp) {
   frame.camera = s.camera;
   frame.pyramid = s.pyramid;
   frame.features = features;
+  frame.enhanced = info.enhanced;
   TrackResult result = [&] {
     ScopedStep step(s.times, "track_total");
     return s.tracking.track(std::move(frame));

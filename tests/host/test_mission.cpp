@@ -97,6 +97,8 @@ TEST(Mission, StructuralMistakesAreRefused) {
                  "m.pbtxt:3:3: slam.init_feature_factor = 12 is outside [1, 8]", reg);
   expect_refused("slam {\n  init_min_parallax_deg: -1\n}\n",
                  "m.pbtxt:2:3: slam.init_min_parallax_deg = -1 is outside [0.1, 10]", reg);
+  expect_refused("slam {\n  init_min_parallax_deg_enhanced: 20\n}\n",
+                 "m.pbtxt:2:3: slam.init_min_parallax_deg_enhanced = 20 is outside [0.1, 10]", reg);
   expect_refused("slam {\n  final_ba_iterations: -1\n}\n",
                  "m.pbtxt:2:3: slam.final_ba_iterations = -1 is outside [0, 200]", reg);
   expect_refused("slam {\n  final_ba_max_keyframes: 2\n}\n",

@@ -269,6 +269,31 @@ TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
   EXPECT_GE(plain_summary.init_time_s, 0.0);
 }
 
+// init_min_parallax_deg_enhanced holds only for pairs the chain enhanced: a
+// parallax no 20-frame stretch reaches (10 deg) refuses every start of a
+// SUB-CLAHE-only run, and changes nothing where no enhancer ran.
+TEST(RunE2E, TheEnhancedParallaxHoldsOnlyForEnhancedFrames) {
+  const std::string strict_slam = "init_min_parallax_deg: 1.0 init_min_parallax_deg_enhanced: 10";
+  const fs::path clahe_strict = work_dir() / "clahe_strict.pbtxt";
+  const fs::path clahe_plain = work_dir() / "clahe_plain.pbtxt";
+  for (const auto& [path, slam] : {std::pair<fs::path, std::string>{clahe_strict, strict_slam},
+                                   std::pair<fs::path, std::string>{clahe_plain, "init_min_parallax_deg: 1.0"}})
+    std::ofstream(path.string()) << "name: \"clahe\"\nenhancers { plugin: \"clahe_sub\" }\n"
+                                 << "fixed_plan { stages { step { plugin: \"clahe_sub\" } } }\nslam { " << slam << " }\n";
+  auto enhanced_strict = options(normal_sequence(), "enh_strict", clahe_strict.string());
+  auto enhanced_plain = options(normal_sequence(), "enh_plain", clahe_plain.string());
+  auto raw_strict = options(normal_sequence(), "raw_strict", mission_with_slam("raw_strict", strict_slam));
+  enhanced_strict.max_frames = enhanced_plain.max_frames = raw_strict.max_frames = 20;
+  const auto a = aie::pipeline::run(enhanced_strict);
+  const auto b = aie::pipeline::run(enhanced_plain);
+  const auto c = aie::pipeline::run(raw_strict);
+  EXPECT_EQ(a.init_time_s, -1.0);
+  EXPECT_NE(a.metrics_json.find("\"low_parallax\""), std::string::npos) << a.metrics_json;
+  EXPECT_GE(b.init_time_s, 0.0);
+  EXPECT_GE(c.init_time_s, 0.0);
+  EXPECT_NE(c.metrics_json.find("\"init_min_parallax_deg\":1,"), std::string::npos) << c.metrics_json;
+}
+
 // The run ends with a BA over the whole map unless the mission turns it off;
 // metrics.json says how many iterations ran and what it took.
 TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
@@ -303,23 +328,26 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
 // The seed-1 pool loop starts over the floor, a plane seen obliquely: two
 // views leave two motions (ambiguous), and the frame before tells them apart
 // once the path curves. Without that third view this sequence initialised at
-// 0.55 s, after seven ambiguous attempts; ORB-SLAM3 starts within 0.1 s.
-TEST(RunE2E, ThePoolFloorInitialisesWithinThreeFramePairs) {
+// 0.55 s, after seven ambiguous attempts; with 3x features before the start
+// at 0.15 s; with ORB-SLAM3's 5x (the default) at 0.10 s, as ORB-SLAM3.
+TEST(RunE2E, ThePoolFloorInitialisesWithinTwoFramePairs) {
   auto o = options(simulated("pool_floor", "normal", 20, 1), "pool_floor");
   const auto s = aie::pipeline::run(o);
   EXPECT_GE(s.init_time_s, 0.0);
-  EXPECT_LE(s.init_time_s, 0.15 + 1e-9) << s.metrics_json;
+  EXPECT_LE(s.init_time_s, 0.10 + 1e-9) << s.metrics_json;
   EXPECT_GE(s.frames_tracked, 17);
 }
 
-// The seed-4 pool loop starts over the floor too and initialises on its
-// fourth frame (0.20 s): the three frames the initialiser waited through are
-// posed against the new map, so the trajectory starts at the first frame, as
-// close to the truth as the rest; ORB-SLAM3's rule (off) leaves them out.
+// The seed-4 pool loop starts over the floor too; with 3x features before
+// the start (not ORB-SLAM3's 5x) it initialises on its fourth frame (0.20 s):
+// the three frames the initialiser waited through are posed against the new
+// map, so the trajectory starts at the first frame, as close to the truth as
+// the rest; ORB-SLAM3's rule (off) leaves them out.
 TEST(RunE2E, TheFramesBeforeTheInitialisationArePosedOnceTheMapExists) {
   const fs::path floor = simulated("pool_floor_seed4", "normal", 30, 4);
-  const auto on_options = options(floor, "posed_before_init");
-  const auto off_options = options(floor, "orb_start", mission_with_slam("orb_start", "pose_frames_before_init: false"));
+  const auto on_options = options(floor, "posed_before_init", mission_with_slam("posed_3x", "init_feature_factor: 3"));
+  const auto off_options = options(
+      floor, "orb_start", mission_with_slam("orb_start", "init_feature_factor: 3 pose_frames_before_init: false"));
   const auto on = aie::pipeline::run(on_options);
   const auto off = aie::pipeline::run(off_options);
   ASSERT_GE(on.init_time_s, 0.15) << on.metrics_json;  // else there is nothing to pose
@@ -345,16 +373,17 @@ TEST(RunE2E, TheFramesBeforeTheInitialisationArePosedOnceTheMapExists) {
   EXPECT_NEAR(orb.poses[1].timestamp, on.init_time_s, 1e-6);  // the first keyframe, then the initialising frame
 }
 
-// The seed-7 loop turns at 2 deg a frame over flat floor from the start: the
-// plane's two motions stay consistent with every view, the first frame is
-// replaced at 1 s and the map starts at 1.25 s. The frames before the new
+// The seed-7 loop turns at 2 deg a frame over flat floor from the start:
+// with 3x features before the start (5x, ORB-SLAM3's, starts it at 0.20 s)
+// the plane's two motions stay consistent with every view, the first frame
+// is replaced at 1 s and the map starts at 1.25 s. The frames before the new
 // first frame are tracked backwards from it: all 40 frames get a pose, as
 // close to the truth as the rest; ORB-SLAM3's rule leaves 24 out.
 TEST(RunE2E, TheFramesBeforeAReplacedFirstFrameAreTrackedBackwards) {
   const fs::path turn = simulated("pool_turn_seed7", "normal", 40, 7);
-  const auto on_options = options(turn, "tracked_backwards");
-  const auto off_options =
-      options(turn, "orb_start_turn", mission_with_slam("orb_start_turn", "pose_frames_before_init: false"));
+  const auto on_options = options(turn, "tracked_backwards", mission_with_slam("turn_3x", "init_feature_factor: 3"));
+  const auto off_options = options(
+      turn, "orb_start_turn", mission_with_slam("orb_start_turn", "init_feature_factor: 3 pose_frames_before_init: false"));
   const auto on = aie::pipeline::run(on_options);
   const auto off = aie::pipeline::run(off_options);
   ASSERT_GT(on.init_time_s, 1.0) << on.metrics_json;  // else no first frame was replaced

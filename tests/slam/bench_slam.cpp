@@ -119,6 +119,8 @@ int main(int argc, char** argv) {
   int final_ba = defaults.final_ba_iterations;
   bool level0_only = !defaults.init_all_levels_fallback;
   bool orb_start = !defaults.pose_frames_before_init;
+  int init_factor = defaults.init_feature_factor;
+  double init_parallax = defaults.init_min_parallax_deg;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -143,6 +145,10 @@ int main(int argc, char** argv) {
       "iterations of a BA over the whole map at the end (0: none)")(
       "level0-only", po::bool_switch(&level0_only),
       "match only pyramid level 0 before initialisation, even when it gives too few matches (ORB-SLAM3's rule)")(
+      "init-factor", po::value(&init_factor)->default_value(init_factor),
+      "features per frame before initialisation, as a multiple of --features (ORB-SLAM3: 5)")(
+      "init-parallax", po::value(&init_parallax)->default_value(init_parallax),
+      "least parallax of the two-view start, degrees")(
       "orb-start", po::bool_switch(&orb_start),
       "leave the frames before the initialising one unposed (ORB-SLAM3's trajectory starts there)")(
       "revisit", po::value(&revisit)->default_value(revisit),
@@ -228,6 +234,8 @@ int main(int argc, char** argv) {
     config.final_ba_iterations = final_ba;
     config.init_all_levels_fallback = !level0_only;
     config.pose_frames_before_init = !orb_start;
+    config.init_feature_factor = init_factor;
+    config.init_min_parallax_deg = init_parallax;
     aie::slam::System slam(camera, config);
     const bool tty = isatty(STDERR_FILENO) && !quiet;
     double track_seconds = 0;

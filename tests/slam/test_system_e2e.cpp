@@ -396,6 +396,8 @@ TEST(SystemEndToEnd, BadInputIsRefusedClearly) {
       {"revisit_distance", [](Config& c) { c.revisit_distance = 0; }},
       {"revisit_max_angle_deg", [](Config& c) { c.revisit_max_angle_deg = 90; }},
       {"init_min_parallax_deg", [](Config& c) { c.init_min_parallax_deg = 0; }},
+      {"init_min_parallax_deg_enhanced", [](Config& c) { c.init_min_parallax_deg_enhanced = -1; }},
+      {"init_min_parallax_deg_enhanced", [](Config& c) { c.init_min_parallax_deg_enhanced = std::nan(""); }},
       {"coarse_start_parallax_power", [](Config& c) { c.coarse_start_parallax_power = -1; }},
       {"coarse_start_parallax_power", [](Config& c) { c.coarse_start_parallax_power = std::nan(""); }},
   };

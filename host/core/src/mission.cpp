@@ -266,6 +266,7 @@ void validate_mission(const Mission& m, const PluginRegistry& reg) {
   check_range(m, "slam.min_fast_threshold", c.slam().min_fast_threshold(), 1, 100);
   check_range(m, "slam.init_feature_factor", c.slam().init_feature_factor(), 1, 8);
   check_range(m, "slam.init_min_parallax_deg", c.slam().init_min_parallax_deg(), 0.1, 10);
+  check_range(m, "slam.init_min_parallax_deg_enhanced", c.slam().init_min_parallax_deg_enhanced(), 0.1, 10);
   check_range(m, "slam.final_ba_iterations", c.slam().final_ba_iterations(), 0, 200);
   check_range(m, "slam.final_ba_max_keyframes", c.slam().final_ba_max_keyframes(), 3, 1000000);
   check_range(m, "slam.coarse_start_parallax_power", c.slam().coarse_start_parallax_power(), 0, 4);

@@ -123,6 +123,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   apply_orb_settings(s, file_orb, file_path, c, notes);
   if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
   if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
+  if (s.init_min_parallax_deg_enhanced() > 0) c.init_min_parallax_deg_enhanced = s.init_min_parallax_deg_enhanced();
   if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
   if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
   if (s.has_init_all_levels_fallback()) c.init_all_levels_fallback = s.init_all_levels_fallback();
@@ -208,7 +209,9 @@ RunSummary run(const RunOptions& o) {
                                  std::to_string(source_camera.width) + "x" + std::to_string(source_camera.height));
       cv::resize(enh.image, slam_image, cv::Size(camera.width, camera.height), 0, 0, cv::INTER_LINEAR);
     }
-    const auto tr = slam.track(slam_image, frame.timestamp);
+    aie::slam::FrameInfo info;
+    info.enhanced = !enh.failed && !enh.steps.empty();
+    const auto tr = slam.track(slam_image, frame.timestamp, info);
     const double slam_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (o.save_enhanced) {
       std::ostringstream name;
@@ -289,7 +292,10 @@ RunSummary run(const RunOptions& o) {
       .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
       .add("enhancement_failures", sum.enhancement_failures)
       .add("initialized", stats.init_time_s >= 0);
-  if (stats.init_time_s >= 0) m.add("init_time_s", stats.init_time_s); else m.raw("init_time_s", "null");
+  if (stats.init_time_s >= 0)
+    m.add("init_time_s", stats.init_time_s).add("init_min_parallax_deg", stats.init_min_parallax_deg);
+  else
+    m.raw("init_time_s", "null");
   m.add("tracking_duration_s", sum.tracking_duration_s)
       .add("sequence_duration_s", std::isnan(first_ts) ? 0.0 : last_ts - first_ts)
       .add("keyframes", sum.keyframes)

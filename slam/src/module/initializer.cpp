@@ -16,6 +16,12 @@ constexpr double kSearchWindowPx = 100.0;  // around each keypoint's last matche
 constexpr double kRatio = 0.9;
 }  // namespace
 
+double MonocularInitializer::min_parallax_deg(const Frame& current) const {
+  const bool enhanced = current.enhanced || (has_reference_ && reference_.enhanced);
+  return enhanced && config_.init_min_parallax_deg_enhanced > 0 ? config_.init_min_parallax_deg_enhanced
+                                                                : config_.init_min_parallax_deg;
+}
+
 MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& current, uint64_t seed) {
   Attempt attempt;
   // The level-0 search moves prev_matched_; the fallback starts from where it was.
@@ -54,7 +60,7 @@ MonocularInitializer::Attempt MonocularInitializer::try_initialize(const Frame& 
   }
   TwoViewParams params;
   params.ransac_iterations = config_.init_ransac_iterations;
-  params.min_parallax_deg = config_.init_min_parallax_deg;
+  params.min_parallax_deg = attempt.min_parallax_deg = min_parallax_deg(current);
   params.min_triangulated = config_.init_min_triangulated;
   params.seed = seed;
   TwoViewResult r = reconstruct_two_view(x1, x2, current.camera->K, params, sigma_scale2);

@@ -231,7 +231,10 @@ TrackResult Tracking::initialize(Frame& frame) {
   result.initialized_now = true;
   {
     std::lock_guard<std::mutex> lock(records_mutex_);
-    if (stats_.init_time_s < 0) stats_.init_time_s = frame.timestamp - first_timestamp_;
+    if (stats_.init_time_s < 0) {
+      stats_.init_time_s = frame.timestamp - first_timestamp_;
+      stats_.init_min_parallax_deg = attempt.min_parallax_deg;
+    }
     // The reference frame is now the map's first keyframe.
     FrameRecord& r = records_[reference_record_index_];
     r.tracked = true;

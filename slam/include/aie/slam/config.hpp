@@ -14,7 +14,7 @@ struct Config {
   int ini_fast = 20;  // FAST threshold tried first in every cell
   int min_fast = 7;   // fallback threshold for cells where ini_fast finds nothing
   // Initialisation
-  int init_feature_factor = 3;     // frames before initialisation get this many times the features
+  int init_feature_factor = 5;     // frames before initialisation get this many times the features (ORB-SLAM3's)
   int init_min_features = 100;     // a frame needs this many keypoints to start
   int init_min_matches = 100;      // matches between the two frames
   // Below init_min_matches on level 0 (ORB-SLAM's rule), match every pyramid
@@ -22,6 +22,11 @@ struct Config {
   bool init_all_levels_fallback = true;
   int init_ransac_iterations = 200;
   double init_min_parallax_deg = 1.0;
+  // The same for a pair in which either frame was enhanced (FrameInfo): a
+  // contrast stretch or dehazing amplifies the sensor noise, and its extra,
+  // weaker corners gave wrong first maps at 1.0 deg in hard water
+  // (slam/README.md, "The start in enhanced frames"). 0: init_min_parallax_deg.
+  double init_min_parallax_deg_enhanced = 0;
   int init_min_triangulated = 50;
   double init_max_window_s = 1.0;  // the first frame is replaced after this much time
   // Once the map exists, the frames the initialiser waited through are

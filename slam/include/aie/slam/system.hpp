@@ -40,10 +40,19 @@ struct Stats {
   int final_ba_skipped_maps = 0;  // maps over Config::final_ba_max_keyframes at shutdown
   double mapping_wait_s = 0;  // wall time tracking waited for a busy local mapping (Config::wait_for_local_mapping)
   double init_time_s = -1;  // dataset time from the first frame to the first initialisation; -1: never
+  double init_min_parallax_deg = -1;  // the least parallax the first start needed (FrameInfo::enhanced); -1: never
   double tracking_duration_s = 0;  // dataset time spent in state Ok
   std::map<std::string, int> init_failures;  // by reason (to_string(InitFailure))
   int init_all_level_attempts = 0;  // two-view attempts matched over every level (Config::init_all_levels_fallback)
   std::map<std::string, std::pair<double, int>> step_times_ms;  // step -> (total wall ms, calls)
+};
+
+// What the caller knows of a frame that the pixels do not say.
+struct FrameInfo {
+  // The image was enhanced before tracking (contrast-limited equalisation,
+  // dehazing): its noise is amplified, so a two-view start from it needs
+  // Config::init_min_parallax_deg_enhanced.
+  bool enhanced = false;
 };
 
 class System {
@@ -55,7 +64,7 @@ class System {
   System& operator=(const System&) = delete;
 
   // image: 8-bit gray or BGR (BGR is converted). Timestamps must increase.
-  TrackResult track(const cv::Mat& image, double timestamp);
+  TrackResult track(const cv::Mat& image, double timestamp, const FrameInfo& info = {});
   // Finishes the queued keyframes and joins the local-mapping thread. Idempotent.
   void shutdown();
 

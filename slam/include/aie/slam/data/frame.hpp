@@ -51,6 +51,7 @@ struct Frame {
   std::vector<bool> outlier;                          // per keypoint, set by pose optimisation
   Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();  // world -> camera
   std::shared_ptr<KeyFrame> reference_keyframe;
+  bool enhanced = false;  // FrameInfo::enhanced
 
   size_t size() const { return features ? features->size() : 0; }
   Eigen::Vector3d camera_center() const { return T_cw.inverse().translation(); }

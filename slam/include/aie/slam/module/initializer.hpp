@@ -32,9 +32,13 @@ class MonocularInitializer {
     int matches = 0;
     bool all_levels = false;     // level 0 had too few matches; these are over every level
     ThirdViewChoice third_view;  // an ambiguous reconstruction's two best motions in the last frame
+    double min_parallax_deg = 0; // the least parallax this pair needed
   };
   // Matches `current` to the reference and tries to reconstruct.
   Attempt try_initialize(const Frame& current, uint64_t seed);
+  // The least parallax of a start from the reference and `current`:
+  // Config::init_min_parallax_deg_enhanced when either frame was enhanced.
+  double min_parallax_deg(const Frame& current) const;
 
  private:
   Config config_;

@@ -178,3 +178,20 @@ TEST(Dataset, ListsImageFilesSortedAndOptionallyRecursively) {
   }
   bfs::remove_all(dir);
 }
+
+// The run reads the camera file's other ORB-SLAM3 settings, so the reader
+// says which file it took: the folder's, the override, or none.
+TEST(Dataset, SaysWhichFileTheCameraCameFrom) {
+  EXPECT_EQ(open_sequence(kData + "tum_small")->camera_path(), kData + "tum_small/camera.yaml");
+  std::vector<FrameIssue> seen;
+  EXPECT_EQ(open_sequence(kData + "image_folder_mixed", quiet_options(&seen))->camera_path(),
+            kData + "image_folder_mixed/camera.yaml");
+  OpenOptions o;
+  o.camera_yaml = kData + "image_folder_mixed/camera.yaml";
+  const auto euroc = open_sequence(kData + "euroc_small", o);
+  ASSERT_TRUE(euroc->camera().has_value());
+  EXPECT_EQ(euroc->camera_path(), o.camera_yaml);
+  const auto plain = open_sequence(kData + "euroc_small");
+  EXPECT_FALSE(plain->camera().has_value());
+  EXPECT_EQ(plain->camera_path(), "");
+}

@@ -37,11 +37,19 @@ bool parse_double(const std::string& s, double& out) {
   return end != s.c_str() && *end == '\0' && std::isfinite(out);
 }
 
-std::optional<camera::PinholeCamera> find_camera(const fs::path& dir, const OpenOptions& o) {
-  if (!o.camera_yaml.empty()) return camera::load_camera_yaml(o.camera_yaml);
+// The calibration, and in `path` the file it came from (the run reads that
+// file's other ORB-SLAM3 settings too).
+std::optional<camera::PinholeCamera> find_camera(const fs::path& dir, const OpenOptions& o, std::string& path) {
+  if (!o.camera_yaml.empty()) {
+    path = o.camera_yaml;
+    return camera::load_camera_yaml(o.camera_yaml);
+  }
   for (const char* name : {"camera.yaml", "camera.yml"}) {
     const fs::path p = dir / name;
-    if (fs::is_regular_file(p)) return camera::load_camera_yaml(p.string());
+    if (fs::is_regular_file(p)) {
+      path = p.string();
+      return camera::load_camera_yaml(p.string());
+    }
   }
   return std::nullopt;
 }
@@ -58,7 +66,10 @@ class ListReader : public SequenceReader {
       : SequenceReader(f, path, o), entries_(std::move(entries)) {}
   void set_fps(double fps) { fps_ = fps; }
   void set_groundtruth(const std::string& p) { groundtruth_path_ = p; }
-  void set_camera(std::optional<camera::PinholeCamera> c) { camera_ = std::move(c); }
+  void set_camera(std::optional<camera::PinholeCamera> c, std::string path) {
+    camera_ = std::move(c);
+    camera_path_ = camera_ ? std::move(path) : std::string();
+  }
 
   size_t size() const override { return entries_.size(); }
 
@@ -107,7 +118,7 @@ class VideoReader : public SequenceReader {
     if (!(fps_ > 0) || !std::isfinite(fps_)) fail(path, "the video has no frame rate; give one (fps option / --fps)");
     const double count = cap_.get(cv::CAP_PROP_FRAME_COUNT);
     count_ = count > 0 && std::isfinite(count) ? static_cast<size_t>(count) : 0;
-    camera_ = find_camera(fs::path(path).parent_path(), o);
+    camera_ = find_camera(fs::path(path).parent_path(), o, camera_path_);
   }
   size_t size() const override { return count_; }
   bool next(Frame& frame) override {
@@ -149,10 +160,11 @@ std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions&
   if (entries.empty()) fail(list.string(), "lists no frames");
   auto r = std::make_unique<ListReader>(Format::tum, dir.string(), o, std::move(entries));
   if (fs::is_regular_file(dir / "groundtruth.txt")) r->set_groundtruth((dir / "groundtruth.txt").string());
-  auto cam = find_camera(dir, o);
+  std::string cam_path;
+  auto cam = find_camera(dir, o, cam_path);
   double fps = o.fps;
   if (fps <= 0 && cam) fps = cam->fps;
-  r->set_camera(cam);
+  r->set_camera(cam, cam_path);
   r->set_fps(fps);
   return r;
 }
@@ -194,9 +206,10 @@ std::unique_ptr<SequenceReader> open_euroc(const fs::path& root, const OpenOptio
       r->set_groundtruth(g.string());
       break;
     }
-  auto cam = find_camera(root, o);
-  if (!cam) cam = find_camera(cam_dir, o);
-  r->set_camera(cam);
+  std::string cam_path;
+  auto cam = find_camera(root, o, cam_path);
+  if (!cam) cam = find_camera(cam_dir, o, cam_path);
+  r->set_camera(cam, cam_path);
   r->set_fps(o.fps > 0 ? o.fps : (cam ? cam->fps : 20.0));  // EuRoC cameras run at 20 Hz
   return r;
 }
@@ -204,13 +217,14 @@ std::unique_ptr<SequenceReader> open_euroc(const fs::path& root, const OpenOptio
 std::unique_ptr<SequenceReader> open_image_folder(const fs::path& dir, const OpenOptions& o) {
   const std::vector<std::string> files = list_image_files(dir.string());
   if (files.empty()) fail(dir.string(), "contains no images (png, jpg, bmp, tif, ppm, pgm)");
-  auto cam = find_camera(dir, o);
+  std::string cam_path;
+  auto cam = find_camera(dir, o, cam_path);
   const double fps = o.fps > 0 ? o.fps : (cam ? cam->fps : 0.0);
   if (!(fps > 0)) fail(dir.string(), "an image folder needs a frame rate (fps option / --fps, or camera.yaml)");
   std::vector<Entry> entries;
   for (size_t i = 0; i < files.size(); ++i) entries.push_back({static_cast<double>(i) / fps, files[i]});
   auto r = std::make_unique<ListReader>(Format::image_folder, dir.string(), o, std::move(entries));
-  r->set_camera(cam);
+  r->set_camera(cam, cam_path);
   r->set_fps(fps);
   return r;
 }

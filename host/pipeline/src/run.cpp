@@ -75,8 +75,7 @@ aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mis
     return aie::camera::load_camera_yaml(source);
   }
   if (seq.camera()) {
-    source = (fs::path(o.dataset) / "camera.yaml").string();
-    if (!fs::is_regular_file(source)) source = (fs::path(o.dataset) / "camera.yml").string();
+    source = seq.camera_path();
     return *seq.camera();
   }
   throw std::runtime_error("no camera: give --camera FILE, set camera in the mission, or put a camera.yaml in " +

@@ -65,6 +65,8 @@ class SequenceReader {
   eval::Trajectory groundtruth() const;  // throws when there is none
   // Calibration from camera.yaml (ORB-SLAM3 style) next to the data, if any.
   const std::optional<camera::PinholeCamera>& camera() const { return camera_; }
+  // The file camera() was read from; empty without one.
+  const std::string& camera_path() const { return camera_path_; }
 
  protected:
   SequenceReader(Format format, std::string path, const OpenOptions& options)
@@ -79,6 +81,7 @@ class SequenceReader {
   std::vector<FrameIssue> issues_;
   std::string groundtruth_path_;
   std::optional<camera::PinholeCamera> camera_;
+  std::string camera_path_;
 };
 
 // Opens a sequence, detecting the format (unless options.format says it):

@@ -192,11 +192,16 @@ TEST(RunE2E, TheCameraFilesOrbExtractorKeysApplyUnlessTheMissionSetsThem) {
   from_file.camera = camera;
   auto from_mission = options(normal_sequence(), "orb_from_mission", mission_with_slam("orb800", "features: 800"));
   from_mission.camera = camera;
+  from_mission.quiet = false;  // the override is said on stderr
   auto plain = options(normal_sequence(), "orb_plain");
   from_file.max_frames = from_mission.max_frames = plain.max_frames = 20;
   const auto a = aie::pipeline::run(from_file);
+  testing::internal::CaptureStderr();
   const auto b = aie::pipeline::run(from_mission);
+  const std::string said = testing::internal::GetCapturedStderr();
   const auto c = aie::pipeline::run(plain);
+  EXPECT_NE(said.find("mission slam.features 800 overrides ORBextractor.nFeatures 600 in " + camera), std::string::npos)
+      << said;
   ASSERT_GE(a.init_time_s, 0.0);
   ASSERT_GE(b.init_time_s, 0.0);
   // Tracking frames extract the configured count (the quadtree keeps at most that many).
@@ -271,13 +276,14 @@ TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
 
 // init_min_parallax_deg_enhanced holds only for pairs the chain enhanced: a
 // parallax no 20-frame stretch reaches (10 deg) refuses every start of a
-// SUB-CLAHE-only run, and changes nothing where no enhancer ran.
+// SUB-CLAHE-only run (1.5 deg holds, and metrics.json says so), and changes
+// nothing where no enhancer ran.
 TEST(RunE2E, TheEnhancedParallaxHoldsOnlyForEnhancedFrames) {
   const std::string strict_slam = "init_min_parallax_deg: 1.0 init_min_parallax_deg_enhanced: 10";
   const fs::path clahe_strict = work_dir() / "clahe_strict.pbtxt";
   const fs::path clahe_plain = work_dir() / "clahe_plain.pbtxt";
   for (const auto& [path, slam] : {std::pair<fs::path, std::string>{clahe_strict, strict_slam},
-                                   std::pair<fs::path, std::string>{clahe_plain, "init_min_parallax_deg: 1.0"}})
+                                   std::pair<fs::path, std::string>{clahe_plain, "init_min_parallax_deg: 1.0 init_min_parallax_deg_enhanced: 1.5"}})
     std::ofstream(path.string()) << "name: \"clahe\"\nenhancers { plugin: \"clahe_sub\" }\n"
                                  << "fixed_plan { stages { step { plugin: \"clahe_sub\" } } }\nslam { " << slam << " }\n";
   auto enhanced_strict = options(normal_sequence(), "enh_strict", clahe_strict.string());
@@ -290,6 +296,7 @@ TEST(RunE2E, TheEnhancedParallaxHoldsOnlyForEnhancedFrames) {
   EXPECT_EQ(a.init_time_s, -1.0);
   EXPECT_NE(a.metrics_json.find("\"low_parallax\""), std::string::npos) << a.metrics_json;
   EXPECT_GE(b.init_time_s, 0.0);
+  EXPECT_NE(b.metrics_json.find("\"init_min_parallax_deg\":1.5,"), std::string::npos) << b.metrics_json;
   EXPECT_GE(c.init_time_s, 0.0);
   EXPECT_NE(c.metrics_json.find("\"init_min_parallax_deg\":1,"), std::string::npos) << c.metrics_json;
 }

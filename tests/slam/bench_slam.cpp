@@ -207,9 +207,7 @@ int main(int argc, char** argv) {
       // As aie run: the settings file's ORBextractor.* and resize keys apply.
       settings = aie::camera::load_orbslam_settings(camera_path);
       resize = settings.resizes(camera);
-      if (resize)
-        camera = aie::camera::resized_camera(camera, settings.new_width.value_or(camera.width),
-                                             settings.new_height.value_or(camera.height));
+      camera = settings.tracking_camera(camera);
     } else {
       room = std::make_unique<aie::slam::test::SyntheticRoom>(8, 8, 3, 7);
       seq.truth = aie::slam::test::circle_trajectory(synthetic, camera.fps, 1.0, 20.0);

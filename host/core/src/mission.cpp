@@ -8,6 +8,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include "aie/camera/orbslam_settings.hpp"
 #include "aie/sdk/params.hpp"
 
 #ifndef AIE_SOURCE_CONFIG_DIR
@@ -259,11 +260,12 @@ void validate_mission(const Mission& m, const PluginRegistry& reg) {
   } catch (const PluginError& e) {
     plugin_error("fixed_plan", e);
   }
-  check_range(m, "slam.features", c.slam().features(), 100, 20000);
-  check_range(m, "slam.pyramid_levels", c.slam().pyramid_levels(), 1, 12);
-  check_range(m, "slam.scale_factor", c.slam().scale_factor(), 1.05, 2.0);
-  check_range(m, "slam.ini_fast_threshold", c.slam().ini_fast_threshold(), 1, 100);
-  check_range(m, "slam.min_fast_threshold", c.slam().min_fast_threshold(), 1, 100);
+  const aie::camera::OrbSettingLimits& orb = aie::camera::kOrbSettingLimits;  // as for ORBextractor.* keys
+  check_range(m, "slam.features", c.slam().features(), orb.min_features, orb.max_features);
+  check_range(m, "slam.pyramid_levels", c.slam().pyramid_levels(), orb.min_levels, orb.max_levels);
+  check_range(m, "slam.scale_factor", c.slam().scale_factor(), orb.min_scale_factor, orb.max_scale_factor);
+  check_range(m, "slam.ini_fast_threshold", c.slam().ini_fast_threshold(), orb.min_fast, orb.max_fast);
+  check_range(m, "slam.min_fast_threshold", c.slam().min_fast_threshold(), orb.min_fast, orb.max_fast);
   check_range(m, "slam.init_feature_factor", c.slam().init_feature_factor(), 1, 8);
   check_range(m, "slam.init_min_parallax_deg", c.slam().init_min_parallax_deg(), 0.1, 10);
   check_range(m, "slam.init_min_parallax_deg_enhanced", c.slam().init_min_parallax_deg_enhanced(), 0.1, 10);

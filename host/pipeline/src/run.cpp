@@ -165,9 +165,7 @@ RunSummary run(const RunOptions& o) {
   // recorded), and ORBextractor.* configure the features.
   const auto settings = aie::camera::load_orbslam_settings(camera_source);
   const bool resize = settings.resizes(source_camera);
-  const auto camera = resize ? aie::camera::resized_camera(source_camera, settings.new_width.value_or(source_camera.width),
-                                                           settings.new_height.value_or(source_camera.height))
-                             : source_camera;
+  const auto camera = settings.tracking_camera(source_camera);
 
   fs::create_directories(o.out_dir);
   const fs::path out(o.out_dir);

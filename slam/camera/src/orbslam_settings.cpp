@@ -34,18 +34,24 @@ bool OrbSlamSettings::resizes(const PinholeCamera& cam) const {
   return (new_width && *new_width != cam.width) || (new_height && *new_height != cam.height);
 }
 
+PinholeCamera OrbSlamSettings::tracking_camera(const PinholeCamera& cam) const {
+  return resizes(cam) ? resized_camera(cam, new_width.value_or(cam.width), new_height.value_or(cam.height)) : cam;
+}
+
 OrbSlamSettings load_orbslam_settings(const std::string& path) {
   const cv::FileStorage fs = detail::open_yaml(path);
+  const OrbSettingLimits& lim = kOrbSettingLimits;
   OrbSlamSettings s;
-  s.orb.features = read_int(fs, path, "ORBextractor.nFeatures", 100, 20000);
-  s.orb.levels = read_int(fs, path, "ORBextractor.nLevels", 1, 12);
-  s.orb.ini_fast = read_int(fs, path, "ORBextractor.iniThFAST", 1, 100);
-  s.orb.min_fast = read_int(fs, path, "ORBextractor.minThFAST", 1, 100);
+  s.orb.features = read_int(fs, path, "ORBextractor.nFeatures", lim.min_features, lim.max_features);
+  s.orb.levels = read_int(fs, path, "ORBextractor.nLevels", lim.min_levels, lim.max_levels);
+  s.orb.ini_fast = read_int(fs, path, "ORBextractor.iniThFAST", lim.min_fast, lim.max_fast);
+  s.orb.min_fast = read_int(fs, path, "ORBextractor.minThFAST", lim.min_fast, lim.max_fast);
   double scale = 0;
   if (detail::read_number(fs, path, "ORBextractor.scaleFactor", scale)) {
-    if (scale < 1.05 || scale > 2.0) {
+    if (scale < lim.min_scale_factor || scale > lim.max_scale_factor) {
       std::ostringstream o;
-      o << where(path, "ORBextractor.scaleFactor") << " is " << scale << "; it must be in " << range_text(1.05, 2.0);
+      o << where(path, "ORBextractor.scaleFactor") << " is " << scale << "; it must be in "
+        << range_text(lim.min_scale_factor, lim.max_scale_factor);
       throw std::runtime_error(o.str());
     }
     s.orb.scale_factor = scale;

@@ -25,7 +25,7 @@ struct Config {
   // The same for a pair in which either frame was enhanced (FrameInfo): a
   // contrast stretch or dehazing amplifies the sensor noise, and its extra,
   // weaker corners gave wrong first maps at 1.0 deg in hard water
-  // (slam/README.md, "The start in enhanced frames"). 0: init_min_parallax_deg.
+  // (slam/README.md, "ORB-SLAM3's 5x features before the start"). 0: init_min_parallax_deg.
   double init_min_parallax_deg_enhanced = 0;
   int init_min_triangulated = 50;
   double init_max_window_s = 1.0;  // the first frame is replaced after this much time

@@ -12,6 +12,16 @@
 
 namespace aie::camera {
 
+// What a user may set for the ORB extractor, from a settings file or a
+// mission's slam {} alike.
+struct OrbSettingLimits {
+  int min_features = 100, max_features = 20000;
+  int min_levels = 1, max_levels = 12;
+  double min_scale_factor = 1.05, max_scale_factor = 2.0;
+  int min_fast = 1, max_fast = 100;  // iniThFAST and minThFAST, min <= ini
+};
+inline constexpr OrbSettingLimits kOrbSettingLimits{};
+
 // Unset fields were not in the file.
 struct OrbExtractorSettings {
   std::optional<int> features;        // ORBextractor.nFeatures, 100-20000
@@ -26,6 +36,8 @@ struct OrbSlamSettings {
   std::optional<int> new_width;   // Camera.newWidth: images are resized to this width
   std::optional<int> new_height;  // Camera.newHeight
   bool resizes(const PinholeCamera& cam) const;
+  // The camera the SLAM tracks with: cam resized as above, else cam.
+  PinholeCamera tracking_camera(const PinholeCamera& cam) const;
 };
 
 // Reads the keys above from an ORB-SLAM3 YAML (the file load_camera_yaml

@@ -6,8 +6,9 @@
 #   sim/      the underwater sequence simulator
 #   eval/     trajectory evaluation (ATE, RPE)
 #   pipeline/ the main loop of `aie run`
+#   benchmark/ `aie benchmark`: missions over independent sequences, N runs each
 #   cli/      the `aie` command and its subcommands
-foreach(d json metrics core dataset sim eval pipeline cli)
+foreach(d json metrics core dataset sim eval pipeline benchmark cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

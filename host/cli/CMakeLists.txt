@@ -2,11 +2,11 @@
 # which registers one subcommand. Libraries are linked when their room exists.
 file(GLOB AIE_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(NOT TARGET aie_pipeline)
-  list(FILTER AIE_CLI_SOURCES EXCLUDE REGEX "cmd_(run|experiment)\\.cpp$")
+  list(FILTER AIE_CLI_SOURCES EXCLUDE REGEX "cmd_(run|experiment|benchmark)\\.cpp$")
 endif()
 add_executable(aie ${AIE_CLI_SOURCES})
 target_compile_definitions(aie PRIVATE AIE_VERSION="${PROJECT_VERSION}")
-foreach(lib aie_host_core aie_metrics aie_dataset aie_sim aie_eval aie_pipeline aie_camera aie_slam aie_aquavisnet_train)
+foreach(lib aie_host_core aie_metrics aie_dataset aie_sim aie_eval aie_pipeline aie_benchmark aie_camera aie_slam aie_aquavisnet_train)
   if(TARGET ${lib})
     target_link_libraries(aie PRIVATE ${lib})
   endif()

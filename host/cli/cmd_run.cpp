@@ -72,6 +72,10 @@ int run_run(int argc, char** argv) {
                   << " m (Sim(3)-aligned, " << s.ate.matched << " poses; "
                   << (s.distance_travelled_m > 0 ? 100.0 * s.ate.ate.rms / s.distance_travelled_m : 0.0)
                   << "% of " << s.distance_travelled_m << " m travelled)\n";
+      if (s.has_ate && !s.window_ate.rms.empty())
+        std::cout << std::setprecision(4) << "over " << s.window_ate.rms.size() << " windows of "
+                  << aie::pipeline::kErrorWindowS << " s, each aligned alone: ATE RMS median "
+                  << s.window_ate.stats.median << " m, worst " << s.window_ate.stats.max << " m\n";
       if (s.has_ate && std::isfinite(s.ate.scale_drift))
         std::cout << std::setprecision(3) << "scale drift " << s.ate.scale_drift
                   << " (the last third's size over the first third's; 1: none)\n";

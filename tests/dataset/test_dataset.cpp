@@ -1,6 +1,8 @@
 #include "aie/dataset/sequence.hpp"
 
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <boost/filesystem.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -150,9 +152,30 @@ TEST(Dataset, ReadsAVideoFile) {
   EXPECT_NEAR(frames[3].timestamp, 0.2, 1e-9);
   EXPECT_EQ(frames[4].path, path + "#4");
   EXPECT_EQ(frames[0].image.cols, 64);
+  EXPECT_FALSE(r->has_groundtruth());
   std::remove(path.c_str());
   const std::string bad = kData + "tum_small/rgb.txt";
   EXPECT_NE(open_error(bad).find("cannot be opened as a video"), std::string::npos) << open_error(bad);
+}
+
+// A video recorded with a ground truth beside it (as an ROV's video with its
+// navigation log in TUM format) is evaluated like a TUM folder.
+TEST(Dataset, AVideosGroundTruthIsTheGroundtruthTxtBesideIt) {
+  namespace bfs = boost::filesystem;
+  const bfs::path dir = bfs::temp_directory_path() / bfs::unique_path("aie-video-%%%%-%%%%");
+  bfs::create_directories(dir);
+  const std::string path = (dir / "video.avi").string();
+  {
+    cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0, cv::Size(64, 48));
+    if (!w.isOpened()) GTEST_SKIP() << "OpenCV cannot write MJPG/AVI here";
+    for (int i = 0; i < 3; ++i) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * i, 100, 200)));
+  }
+  std::ofstream((dir / "groundtruth.txt").string()) << "0.0 0 0 0 0 0 0 1\n0.1 0.1 0 0 0 0 0 1\n0.2 0.2 0 0 0 0 0 1\n";
+  auto r = open_sequence(path);
+  ASSERT_TRUE(r->has_groundtruth());
+  EXPECT_EQ(r->groundtruth_path(), (dir / "groundtruth.txt").string());
+  EXPECT_EQ(r->groundtruth().size(), 3u);
+  bfs::remove_all(dir);
 }
 
 TEST(Dataset, ListsImageFilesSortedAndOptionallyRecursively) {

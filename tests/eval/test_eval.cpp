@@ -318,3 +318,36 @@ TEST(EvalEvo, TumOrbMonocularKeyframesAreCentimetreAccurate) {
   EXPECT_LT(fr2.ate.rms, 0.02);
   EXPECT_GT(fr2.scale, 1.0);  // monocular maps have arbitrary scale
 }
+
+// Drift and local error told apart: an estimate whose heading slowly bends
+// away from the truth is right over any 5 s window aligned alone while its
+// whole-run error grows; a noisy but unbent one is as wrong in its windows
+// as over the run.
+TEST(Eval, WindowedAteSeparatesDriftFromLocalError) {
+  const Trajectory gt = make_groundtruth(600);  // 20 s at 30 Hz
+  Trajectory bent = gt;
+  for (size_t i = 1; i < gt.size(); ++i) {
+    // Every step rotated a little more about z: the path curls away from the truth.
+    const double angle = 0.015 * static_cast<double>(i) / 30.0;
+    const Eigen::Vector3d step = gt.poses[i].t - gt.poses[i - 1].t;
+    bent.poses[i].t = bent.poses[i - 1].t + Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()) * step;
+  }
+  const double whole = evaluate(bent, gt, {}).ate.rms;
+  const WindowedError w = windowed_ate(bent, gt, 5.0, {});
+  EXPECT_EQ(w.rms.size(), 4u);
+  EXPECT_DOUBLE_EQ(w.starts.front(), gt.poses.front().timestamp);
+  EXPECT_GT(whole, 5 * w.stats.max) << "whole " << whole << " worst window " << w.stats.max;
+
+  Trajectory noisy = gt;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (auto& p : noisy.poses) p.t += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  const WindowedError wn = windowed_ate(noisy, gt, 5.0, {});
+  EXPECT_NEAR(wn.stats.median, evaluate(noisy, gt, {}).ate.rms, 0.003);
+
+  // Windows too short for min_poses are left out rather than reported as 0.
+  Trajectory sparse;
+  for (size_t i = 0; i < gt.size(); i += 60) sparse.poses.push_back(gt.poses[i]);  // one pose per 2 s
+  EXPECT_TRUE(windowed_ate(sparse, gt, 5.0, {}).rms.empty());
+  EXPECT_THROW(windowed_ate(gt, gt, 0.0, {}), std::invalid_argument);
+}

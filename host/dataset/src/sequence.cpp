@@ -119,6 +119,9 @@ class VideoReader : public SequenceReader {
     const double count = cap_.get(cv::CAP_PROP_FRAME_COUNT);
     count_ = count > 0 && std::isfinite(count) ? static_cast<size_t>(count) : 0;
     camera_ = find_camera(fs::path(path).parent_path(), o, camera_path_);
+    // As a TUM folder's: a groundtruth.txt beside the video, on its clock.
+    const fs::path gt = fs::path(path).parent_path() / "groundtruth.txt";
+    if (fs::is_regular_file(gt)) groundtruth_path_ = gt.string();
   }
   size_t size() const override { return count_; }
   bool next(Frame& frame) override {

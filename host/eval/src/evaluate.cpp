@@ -219,6 +219,33 @@ EvalResult evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptio
   return r;
 }
 
+WindowedError windowed_ate(const Trajectory& est, const Trajectory& gt, double window_s, const EvalOptions& o,
+                           size_t min_poses) {
+  if (!(window_s > 0)) throw std::invalid_argument("windowed_ate: the window must be > 0 s");
+  WindowedError w;
+  w.window_s = window_s;
+  size_t first = 0;
+  while (first < est.size()) {
+    const double t0 = est.poses[first].timestamp;
+    size_t last = first;
+    while (last < est.size() && est.poses[last].timestamp < t0 + window_s) ++last;
+    Trajectory part;
+    part.poses.assign(est.poses.begin() + static_cast<long>(first), est.poses.begin() + static_cast<long>(last));
+    first = last;
+    if (part.size() < std::max<size_t>(min_poses, 3)) continue;
+    try {
+      const EvalResult r = evaluate(part, gt, o);
+      if (r.matched < min_poses) continue;
+      w.starts.push_back(t0);
+      w.rms.push_back(r.ate.rms);
+    } catch (const std::invalid_argument&) {
+      // Too few matches or a window that does not move: no figure for it.
+    }
+  }
+  if (!w.rms.empty()) w.stats = error_stats(w.rms);
+  return w;
+}
+
 MotionError relative_motion_error(const Trajectory& est, const Trajectory& gt, double t1, double t2, double max_dt) {
   auto pose_at = [&](const Trajectory& tr, double ts, const char* which) {
     const long i = nearest(tr, ts, max_dt);

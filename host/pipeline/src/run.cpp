@@ -142,6 +142,24 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
+// frames.csv's brightness, uism, contrast and confidence (the classifier's probability
+// of its label): what the fusion plugin decided from; empty cells without a
+// classifier.
+std::string measurements_csv(const aie::host::FrameEnhancement& enh) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(4);
+  const auto& m = enh.assessment.metrics();
+  if (m.has_brightness()) o << m.brightness();
+  o << ',';
+  if (m.has_uism()) o << m.uism();
+  o << ',';
+  if (m.has_contrast()) o << m.contrast();
+  o << ',';
+  for (const auto& p : enh.classification.probabilities())
+    if (p.label() == enh.label) o << p.probability();
+  return o.str();
+}
+
 }  // namespace
 
 RunSummary run(const RunOptions& o) {
@@ -172,7 +190,8 @@ RunSummary run(const RunOptions& o) {
   if (o.save_enhanced) fs::create_directories(out / "enhanced");
   std::ofstream frames_csv((out / "frames.csv").string());
   if (!frames_csv) throw std::runtime_error((out / "frames.csv").string() + ": cannot write");
-  frames_csv << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,error\n";
+  frames_csv << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
+                "contrast,confidence,error\n";
 
   std::vector<std::string> notes;
   const auto cfg = slam_config(mission.config.slam(), o, settings.orb, camera_source, notes);
@@ -195,7 +214,10 @@ RunSummary run(const RunOptions& o) {
         std::cerr << "aie run: frame " << frame.index << " (" << frame.path << "): " << enh.error
                   << "; SLAM gets it unenhanced\n";
     }
-    if (!enh.label.empty()) ++sum.labels[enh.label];
+    if (!enh.label.empty()) {
+      ++sum.labels[enh.label];
+      sum.frame_labels.emplace_back(frame.timestamp, enh.label);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     cv::Mat slam_image = enh.image;
     if (resize) {
@@ -218,7 +240,8 @@ RunSummary run(const RunOptions& o) {
     frames_csv << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ','
                << csv_field(enh.label) << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms
                << ',' << slam_ms << ',' << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state)
-               << ',' << (tr.new_keyframe ? 1 : 0) << ',' << csv_field(enh.error) << '\n';
+               << ',' << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error)
+               << '\n';
     ++n;
     if (o.progress && !o.quiet && (n % 5 == 0 || n == expected)) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -255,6 +278,7 @@ RunSummary run(const RunOptions& o) {
   int best = 0;
   for (const auto& [id, count] : per_map)
     if (count > best) best = count, main_map = static_cast<int64_t>(id);
+  sum.frames_in_largest_map = best;
   if (per_map.size() > 1)
     for (const auto& [id, count] : per_map)
       aie::eval::write_tum(to_trajectory(traj, static_cast<int64_t>(id)),
@@ -287,6 +311,8 @@ RunSummary run(const RunOptions& o) {
       .add("frames_posed_after_init", sum.frames_posed_after_init)
       .add("frames_skipped", sum.frames_skipped)
       .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
+      .add("frames_in_largest_map", sum.frames_in_largest_map)
+      .add("largest_map_fraction", n ? static_cast<double>(sum.frames_in_largest_map) / n : 0.0)
       .add("enhancement_failures", sum.enhancement_failures)
       .add("initialized", stats.init_time_s >= 0);
   if (stats.init_time_s >= 0)
@@ -349,6 +375,14 @@ RunSummary run(const RunOptions& o) {
           .add("ate_coverage", sum.ate.coverage)
           .add("scale_drift", sum.ate.scale_drift)  // null when NaN
           .add("ate_map", static_cast<long long>(main_map));
+      sum.window_ate = aie::eval::windowed_ate(est, gt, kErrorWindowS, eo);
+      JsonObject w;
+      w.add("window_s", kErrorWindowS).add("windows", static_cast<unsigned long>(sum.window_ate.rms.size()));
+      if (sum.window_ate.rms.empty())
+        w.raw("rms_median", "null").raw("rms_max", "null");
+      else
+        w.add("rms_median", sum.window_ate.stats.median).add("rms_max", sum.window_ate.stats.max);
+      m.add("window_ate", w);
       // A wrong or imprecise two-view start bends all that follows: say how
       // far it was from the truth.
       const auto kfs = to_trajectory(kf_traj, main_map);

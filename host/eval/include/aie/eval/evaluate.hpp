@@ -64,6 +64,20 @@ struct EvalResult {
 // alignment is not enough either: Umeyama needs 3 non-collinear points).
 EvalResult evaluate(const Trajectory& estimate, const Trajectory& groundtruth, const EvalOptions& options);
 
+// The error over short windows, each aligned on its own: a run that is
+// locally right but drifts has small window errors and a large whole-run ATE;
+// one that is locally wrong has both large. Windows of `window_s` seconds of
+// the estimate, back to back; a window with fewer than `min_poses` matched
+// poses, or one whose estimate does not move, is left out.
+struct WindowedError {
+  double window_s = 0;
+  std::vector<double> starts;  // s, first estimate time of each window kept
+  std::vector<double> rms;     // m, ATE RMS of each window kept
+  ErrorStats stats;            // over the windows' RMS values (count 0: no window)
+};
+WindowedError windowed_ate(const Trajectory& estimate, const Trajectory& groundtruth, double window_s,
+                           const EvalOptions& options, size_t min_poses = 10);
+
 // How far the estimate's motion between times t1 and t2 (e.g. the first two
 // keyframes: the two-view initialisation) is from the ground truth's, free of
 // the estimate's frame and scale: the angle of the relative rotation's error,

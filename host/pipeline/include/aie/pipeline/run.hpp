@@ -14,6 +14,9 @@
 
 namespace aie::pipeline {
 
+// Seconds of the windows of RunSummary::window_ate.
+constexpr double kErrorWindowS = 5.0;
+
 struct RunOptions {
   std::string mission = "default";  // file or shipped name
   std::string dataset;              // folder (TUM, EuRoC, images) or video file
@@ -37,12 +40,16 @@ struct RunSummary {
   int frames_posed_after_init = 0;  // of frames_tracked: waited through by the initialiser, posed once a map existed
   double init_time_s = -1, tracking_duration_s = 0, fps = 0, peak_rss_mb = 0;
   int keyframes = 0, map_points = 0, maps = 0;
+  int frames_in_largest_map = 0;  // of frames_tracked: posed in the map that holds the most frames
   // Threaded runs on recorded data: tracking waits for local mapping rather
   // than run ahead of it; the wall time it spent waiting.
   bool waits_for_local_mapping = false;
   double mapping_wait_s = 0;
   bool has_ate = false;
   aie::eval::EvalResult ate;  // of the largest map, when the dataset has ground truth
+  // The largest map's error over 5 s windows, each aligned on its own
+  // (eval::windowed_ate): locally right but drifting, or locally wrong.
+  aie::eval::WindowedError window_ate;
   double distance_travelled_m = 0;  // along the ground truth
   // The main map's first two keyframes against the ground truth, when both
   // are known (eval::relative_motion_error): the two-view start, unless
@@ -50,6 +57,7 @@ struct RunSummary {
   bool has_init_error = false;
   aie::eval::MotionError init_error;
   std::map<std::string, int> labels;  // frames per classifier label
+  std::vector<std::pair<double, std::string>> frame_labels;  // (timestamp, label) per labelled frame
 };
 
 // Throws std::runtime_error (or MissionError / PluginError) for anything that

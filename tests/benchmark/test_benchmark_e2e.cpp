@@ -1,0 +1,49 @@
+// `aie benchmark` end to end, short: one shared sequence (H.264 video, as an
+// ROV records), both missions, 150 frames, threaded; the table has our rows
+// with ATE, window error and label accuracy, and ORB-SLAM3's stored row.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <boost/filesystem.hpp>
+
+namespace fs = boost::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p.string());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST(BenchmarkE2E, BothMissionsOnASharedSequenceBesideOrbSlam3) {
+  const fs::path seqs = fs::path(AIE_SHARED_DATA_DIR) / "sequences";
+  if (!fs::is_regular_file(seqs / "II_normal" / "video.mp4")) GTEST_SKIP() << "shared data not found: " << seqs;
+  const fs::path out = fs::path(AIE_BINARY_DIR) / "test_benchmark_e2e";
+  fs::remove_all(out);
+  const std::string cmd = std::string(AIE_BINARY_DIR) + "/bin/aie benchmark --sequences " + seqs.string() +
+                          " --only II_normal --missions baseline,default --runs 1 --frames 150 --quiet --out " +
+                          out.string() + " > " + (out.string() + ".stdout");
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string md = slurp(out / "results.md");
+  EXPECT_EQ(md, slurp(fs::path(out.string() + ".stdout")));
+  EXPECT_NE(md.find("| II_normal | baseline | 1 | "), std::string::npos) << md;
+  EXPECT_NE(md.find("| II_normal | default | 1 | "), std::string::npos) << md;
+  EXPECT_NE(md.find("| II_normal | ORB-SLAM3 (stored) | — | 2.4 |"), std::string::npos) << md;
+  // The adaptive mission's labels are scored against labels.txt (all normal here).
+  EXPECT_NE(md.find("normal "), std::string::npos) << md;
+  const std::string json = slurp(out / "results.json");
+  EXPECT_NE(json.find("\"window_rms_median_mm\":"), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(out / "runs" / "II_normal__default__1" / "metrics.json"));
+  // A name that is not there is refused with the folder named, and a non-zero exit.
+  const std::string bad = std::string(AIE_BINARY_DIR) + "/bin/aie benchmark --sequences " + seqs.string() +
+                          " --only nowhere --runs 1 --quiet --out " + out.string() + " 2> " + out.string() + ".err";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  EXPECT_NE(slurp(fs::path(out.string() + ".err")).find("no sequence 'nowhere'"), std::string::npos);
+}

@@ -19,7 +19,7 @@ int run_metrics(int argc, char** argv) {
   po::options_description desc("aie metrics");
   desc.add_options()("help,h", "show this help")(
       "inputs", po::value<std::vector<std::string>>()->required(), "image files or directories")(
-      "json", "one JSON record per image (path, uiqm, uicm, uism, uiconm, uciqe, brightness)")(
+      "json", "one JSON record per image (path, uiqm, uicm, uism, uiconm, uciqe, brightness, contrast)")(
       "recursive", "descend into subdirectories")(
       "paper", "follow the papers' text instead of the compatible implementations "
                "(UISM lambda_b 0.114, exact trimmed mean, absolute UCIQE luminance contrast)")(
@@ -56,8 +56,8 @@ int run_metrics(int argc, char** argv) {
     }
   }
   if (!json)
-    std::printf("%-48s %8s %8s %8s %8s %8s %10s\n", "image", "UIQM", "UICM", "UISM", "UIConM", "UCIQE",
-                "brightness");
+    std::printf("%-48s %8s %8s %8s %8s %8s %10s %8s\n", "image", "UIQM", "UICM", "UISM", "UIConM", "UCIQE",
+                "brightness", "contrast");
   double sum_uiqm = 0, sum_uciqe = 0, sum_brightness = 0;
   int measured = 0;
   for (const auto& path : files) {
@@ -71,6 +71,7 @@ int run_metrics(int argc, char** argv) {
       const auto q = aie::metrics::uiqm(img, uiqm_options);
       const double uciqe = aie::metrics::uciqe(img, uciqe_options);
       const double brightness = aie::metrics::average_brightness(img);
+      const double contrast = aie::metrics::rms_contrast(img);
       if (json) {
         std::cout << aie::host::JsonObject()
                          .add("path", path)
@@ -80,11 +81,12 @@ int run_metrics(int argc, char** argv) {
                          .add("uiconm", q.uiconm)
                          .add("uciqe", uciqe)
                          .add("brightness", brightness)
+                         .add("contrast", contrast)
                          .str()
                   << '\n';
       } else {
-        std::printf("%-48s %8.4f %8.4f %8.4f %8.4f %8.4f %10.4f\n", path.c_str(), q.uiqm, q.uicm, q.uism,
-                    q.uiconm, uciqe, brightness);
+        std::printf("%-48s %8.4f %8.4f %8.4f %8.4f %8.4f %10.4f %8.4f\n", path.c_str(), q.uiqm, q.uicm, q.uism,
+                    q.uiconm, uciqe, brightness, contrast);
       }
       sum_uiqm += q.uiqm;
       sum_uciqe += uciqe;

@@ -76,20 +76,57 @@ aie::v1::Step after_dehaze_step(const StrategyConfig& c, std::ostringstream& why
 
 }  // namespace
 
+namespace {
+
+// The classifier's probability that the frame has a degradation: the sum over
+// the labels that include it. Without probabilities, the label's word.
+double probability_of(const aie::v1::FrameAssessment& a, const char* single, bool label_has_it) {
+  if (a.probabilities_size() == 0) return label_has_it ? 1.0 : 0.0;
+  double p = 0;
+  for (const auto& c : a.probabilities())
+    if (c.label() == single || c.label() == "lowlight_turbid") p += c.probability();
+  return p;
+}
+
+}  // namespace
+
 void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan) {
   const std::string& label = a.label();
-  const bool dark = label == "lowlight" || label == "lowlight_turbid";
-  const bool turbid = label == "turbid" || label == "lowlight_turbid";
-  if (!dark && !turbid && label != "normal")
+  const bool label_dark = label == "lowlight" || label == "lowlight_turbid";
+  const bool label_turbid = label == "turbid" || label == "lowlight_turbid";
+  if (!label_dark && !label_turbid && label != "normal")
     throw std::invalid_argument("fusion: unknown label '" + label +
                                 "' (expected normal, lowlight, turbid or lowlight_turbid)");
-  if (dark && !a.metrics().has_brightness())
+  if (label_dark && !a.metrics().has_brightness())
     throw std::invalid_argument("fusion: a " + label + " frame needs its average brightness measured");
-  if (turbid && !a.metrics().has_uism())
+  if (label_turbid && !a.metrics().has_uism())
     throw std::invalid_argument("fusion: a " + label + " frame needs its UISM measured");
 
+  // Each degradation the label claims, kept only where the evidence backs it.
+  std::ostringstream veto;
+  bool dark = label_dark, turbid = label_turbid;
+  if (dark) {
+    const double p = probability_of(a, "lowlight", true);
+    if (p < c.min_confidence) {
+      dark = false;
+      veto << "not dark: P(dark) " << p << " < " << c.min_confidence << "; ";
+    } else if (a.metrics().brightness() >= c.dark_max_brightness) {
+      dark = false;
+      veto << "not dark: brightness " << a.metrics().brightness() << " >= " << c.dark_max_brightness << "; ";
+    }
+  }
+  if (turbid) {
+    const double p = probability_of(a, "turbid", true);
+    if (p < c.min_confidence) {
+      turbid = false;
+      veto << "not turbid: P(turbid) " << p << " < " << c.min_confidence << "; ";
+    } else if (!dark && a.metrics().has_contrast() && a.metrics().contrast() >= c.turbid_max_contrast) {
+      turbid = false;
+      veto << "not turbid: contrast " << a.metrics().contrast() << " >= " << c.turbid_max_contrast << "; ";
+    }
+  }
   std::ostringstream why;
-  why << label << ": ";
+  why << label << ": " << veto.str();
   if (!dark && !turbid) {
     why << "no enhancement";
   } else if (dark && !turbid) {

@@ -38,13 +38,28 @@ struct StrategyConfig {
   // "parallel" (both on the frame, fused by local contrast with weights from
   // how dark and how turbid it is).
   std::string combined = "serial";
+  // What a label must be backed by before its enhancer runs (README, "When
+  // the plan is lighter than the label"): a classifier that has not seen the
+  // water can be sure and wrong, and enhancing a frame that needs nothing
+  // costs the SLAM accuracy. A degradation is treated only when
+  //  - the classifier's probability of it (lowlight + lowlight_turbid for
+  //    dark, turbid + lowlight_turbid for turbid) reaches min_confidence, and
+  //  - the frame's own measurement agrees: dark needs a brightness under
+  //    dark_max_brightness; turbid, on a frame that is not dark, an RMS
+  //    contrast under turbid_max_contrast (a veil lowers the contrast; in the
+  //    dark the lamp's spot sets it, so there the label decides).
+  // A measurement the host did not send vetoes nothing. 0 / 4 / 1 turn the
+  // checks off.
+  double min_confidence = 0.5;
+  double dark_max_brightness = 1.45;
+  double turbid_max_contrast = 0.15;
 };
 
 // 0 at `lo`, 1 at `hi`, clamped.
 double ramp(double v, double lo, double hi);
 
 // Fills `plan`; throws std::invalid_argument for an unknown label or a
-// missing measurement the label needs.
+// missing measurement the plan needs.
 void plan_frame(const StrategyConfig& cfg, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan);
 
 }  // namespace aie::fusion

@@ -35,6 +35,12 @@ class FusionPlugin : public aie::sdk::Fusion {
         number_param("after_dehaze_denoise", d.after_dehaze_denoise, 0.0, 3.0, "SUB-CLAHE pre-smoothing (px) after DCP-UTI on turbid frames"),
         aie::sdk::text_param("combined", d.combined, {"serial", "parallel"},
                              "lowlight_turbid frames: serial (dehaze, then equalise) or parallel (fused)"),
+        number_param("min_confidence", d.min_confidence, 0.0, 1.0,
+                     "classifier probability of darkness / turbidity under which it is not treated (0: off)"),
+        number_param("dark_max_brightness", d.dark_max_brightness, 0.0, 4.0,
+                     "brightness at or over which a frame is not treated as dark, whatever its label (4: off)"),
+        number_param("turbid_max_contrast", d.turbid_max_contrast, 0.0, 1.0,
+                     "RMS contrast at or over which a frame that is not dark is not dehazed, whatever its label (1: off)"),
     };
   }
 
@@ -61,6 +67,9 @@ class FusionPlugin : public aie::sdk::Fusion {
     cfg_.after_dehaze_beta = p.number("after_dehaze_beta");
     cfg_.after_dehaze_denoise = p.number("after_dehaze_denoise");
     cfg_.combined = p.text("combined");
+    cfg_.min_confidence = p.number("min_confidence");
+    cfg_.dark_max_brightness = p.number("dark_max_brightness");
+    cfg_.turbid_max_contrast = p.number("turbid_max_contrast");
     if (cfg_.brightness_bright <= cfg_.brightness_dark)
       throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: brightness_bright must exceed brightness_dark", "brightness_bright");
     if (cfg_.uism_clear <= cfg_.uism_turbid)

@@ -65,7 +65,7 @@ TEST(FusionPlugin, DarkerFramesGetStrongerSubClahe) {
   Fusion f(reg.get("fusion"));
   double last_beta = 0;
   int last_grid = 0;
-  for (double b : {1.5, 1.1, 0.7, 0.4, 0.2, 0.05}) {
+  for (double b : {1.4, 1.1, 0.7, 0.4, 0.2, 0.05}) {
     auto plan = f.plan(frame("lowlight", b, 5.0));
     ASSERT_EQ(plan.stages_size(), 1);
     const auto& s = plan.stages(0).step();
@@ -81,9 +81,9 @@ TEST(FusionPlugin, DarkerFramesGetStrongerSubClahe) {
   }
   EXPECT_EQ(last_grid, 16);  // darkest: the finest grid
   EXPECT_DOUBLE_EQ(param(f.plan(frame("lowlight", 0.05, 5.0)).stages(0).step(), "denoise_sigma"), 2.0);
-  EXPECT_LT(param(f.plan(frame("lowlight", 1.5, 5.0)).stages(0).step(), "denoise_sigma"), 1.0);
+  EXPECT_LT(param(f.plan(frame("lowlight", 1.4, 5.0)).stages(0).step(), "denoise_sigma"), 1.0);
   EXPECT_DOUBLE_EQ(last_beta, 0.03);
-  auto bright = f.plan(frame("lowlight", 1.5, 5.0));
+  auto bright = f.plan(frame("lowlight", 1.4, 5.0));
   EXPECT_EQ(param(bright.stages(0).step(), "grid_rows"), 8);
 }
 
@@ -168,4 +168,93 @@ TEST(FusionPlugin, RefusesUnknownLabelsMissingMeasurementsAndBadSettings) {
   p->set_name("uism_clear");
   p->set_number(0.5);  // under uism_turbid
   EXPECT_THROW(Fusion(reg.get("fusion"), ps), PluginError);
+}
+
+namespace {
+
+// A frame as the host assesses it: label, class probabilities and the three
+// measurements the checks read.
+aie::v1::FrameAssessment measured(const std::string& label, double brightness, double contrast,
+                                  std::vector<std::pair<std::string, double>> probabilities = {}) {
+  auto a = frame(label, brightness, 3.0);
+  a.mutable_metrics()->set_contrast(contrast);
+  for (const auto& [l, p] : probabilities) {
+    auto* c = a.add_probabilities();
+    c->set_label(l);
+    c->set_probability(p);
+  }
+  return a;
+}
+
+std::string plugins_of(const aie::v1::EnhancementPlan& plan) {
+  std::string s;
+  for (const auto& st : plan.stages()) {
+    if (st.has_step()) s += (s.empty() ? "" : ">") + st.step().plugin();
+    if (st.has_parallel()) s += (s.empty() ? "" : ">") + std::string("parallel");
+  }
+  return s.empty() ? "none" : s;
+}
+
+aie::v1::ParamSet numbers(std::vector<std::pair<std::string, double>> values) {
+  aie::v1::ParamSet ps;
+  for (const auto& [name, v] : values) {
+    auto* p = ps.add_params();
+    p->set_name(name);
+    p->set_number(v);
+  }
+  return ps;
+}
+
+}  // namespace
+
+// A classifier that has never seen the water can be sure and wrong: a daylit
+// frame (brightness of clear water) is not equalised, and a frame with the
+// contrast of unveiled water is not dehazed, whatever the label says; the
+// reason says which check held the enhancer back.
+TEST(FusionPlugin, ALabelIsTreatedOnlyWhereTheFramesMeasurementsBackIt) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  auto clear_turbid = f.plan(measured("turbid", 1.7, 0.19));
+  EXPECT_EQ(plugins_of(clear_turbid), "none");
+  EXPECT_NE(clear_turbid.reason().find("not turbid: contrast 0.19"), std::string::npos) << clear_turbid.reason();
+  EXPECT_EQ(plugins_of(f.plan(measured("turbid", 1.9, 0.08))), "dcp_uti>clahe_sub");
+
+  auto bright_dark = f.plan(measured("lowlight", 1.65, 0.19));
+  EXPECT_EQ(plugins_of(bright_dark), "none");
+  EXPECT_NE(bright_dark.reason().find("not dark: brightness 1.65"), std::string::npos) << bright_dark.reason();
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight", 0.5, 0.4))), "clahe_sub");
+
+  // Both claims checked apart: a daylit, veiled frame called dark and turbid is only dehazed.
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight_turbid", 1.7, 0.2))), "none");
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight_turbid", 1.7, 0.08))), "dcp_uti>clahe_sub");
+  // In the dark the lamp's spot sets the contrast: the label decides the veil.
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight_turbid", 0.3, 0.4))), "dcp_uti>clahe_sub");
+}
+
+// Where the classifier is unsure of a degradation (its probability, summed
+// over the labels that have it, under min_confidence), the plan leaves that
+// degradation out: the lighter plan.
+TEST(FusionPlugin, AnUnsureClassifierGetsTheLighterPlan) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  // A held lowlight_turbid label whose veil the last network runs doubt: P(turbid) = 0.4.
+  auto unsure = f.plan(measured("lowlight_turbid", 0.3, 0.1,
+                                {{"normal", 0.15}, {"lowlight", 0.45}, {"turbid", 0.05}, {"lowlight_turbid", 0.35}}));
+  EXPECT_EQ(plugins_of(unsure), "clahe_sub");
+  EXPECT_NE(unsure.reason().find("not turbid: P(turbid) 0.4"), std::string::npos) << unsure.reason();
+  auto sure = f.plan(measured("lowlight_turbid", 0.3, 0.1,
+                              {{"normal", 0.05}, {"lowlight", 0.25}, {"turbid", 0.1}, {"lowlight_turbid", 0.6}}));
+  EXPECT_EQ(plugins_of(sure), "dcp_uti>clahe_sub");
+  auto doubt_all = f.plan(measured("turbid", 1.9, 0.05, {{"normal", 0.6}, {"turbid", 0.4}}));
+  EXPECT_EQ(plugins_of(doubt_all), "none");
+}
+
+// The checks are parameters: off, the label alone decides (the paper's strategy).
+TEST(FusionPlugin, TheChecksCanBeTurnedOff) {
+  auto reg = builtins();
+  Fusion off(reg.get("fusion"),
+             numbers({{"min_confidence", 0.0}, {"dark_max_brightness", 4.0}, {"turbid_max_contrast", 1.0}}));
+  EXPECT_EQ(plugins_of(off.plan(measured("turbid", 1.7, 0.19, {{"normal", 0.6}, {"turbid", 0.4}}))),
+            "dcp_uti>clahe_sub");
+  EXPECT_EQ(plugins_of(off.plan(measured("lowlight", 1.65, 0.19))), "clahe_sub");
 }

@@ -74,3 +74,36 @@ TEST(MetricsReference, MatchesFunieUiqmAndJouUciqeWithinOnePercent) {
             << ", uism " << worst[1] << ", uiconm " << worst[2] << ", uiqm " << worst[3]
             << ", uciqe " << worst[4] << "\n";
 }
+
+// The fusion plugin reads a low RMS contrast as a veil: on real underwater
+// photographs, scattered light I = J t + B (1 - t) lowers the contrast as the
+// transmission t falls, and darkening alone (the light level) does not.
+TEST(RmsContrast, FallsWithTheVeilAndNotWithTheLightOnRealImages) {
+  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  int measured = 0;
+  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+    const cv::Mat img = cv::imread(dir + name, cv::IMREAD_COLOR);
+    if (img.empty()) continue;
+    ++measured;
+    cv::Mat f;
+    img.convertTo(f, CV_32FC3, 1.0 / 255);
+    double last = aie::metrics::rms_contrast(img);
+    EXPECT_GT(last, 0.1) << name;
+    for (double t : {0.7, 0.45, 0.25}) {
+      cv::Mat veiled;
+      cv::Mat(f * t + cv::Scalar(0.55, 0.6, 0.3) * (1 - t)).convertTo(veiled, CV_8UC3, 255);
+      const double c = aie::metrics::rms_contrast(veiled);
+      EXPECT_LT(c, last) << name << " t " << t;
+      last = c;
+    }
+    EXPECT_LT(last, 0.15) << name << ": a dense veil (t 0.25) leaves less than the fusion plugin's threshold";
+    cv::Mat dark;
+    img.convertTo(dark, CV_8UC3, 0.25);
+    EXPECT_NEAR(aie::metrics::rms_contrast(dark), aie::metrics::rms_contrast(img),
+                0.05 * aie::metrics::rms_contrast(img))
+        << name;
+  }
+  if (measured == 0) GTEST_SKIP() << "shared data not found: " << dir;
+  EXPECT_EQ(aie::metrics::rms_contrast(cv::Mat(16, 16, CV_8UC3, cv::Scalar::all(0))), 0.0);
+  EXPECT_THROW(aie::metrics::rms_contrast(cv::Mat()), std::invalid_argument);
+}

@@ -206,6 +206,23 @@ double average_brightness(const cv::Mat& img) {
   return kBrightnessScale * (0.114 * m[0] + 0.587 * m[1] + 0.299 * m[2]) / 255.0;
 }
 
+double rms_contrast(const cv::Mat& img) {
+  if (img.empty()) throw std::invalid_argument("rms_contrast: image is empty");
+  cv::Mat y;
+  if (img.type() == CV_8UC1) {
+    y = img;
+  } else if (img.type() == CV_8UC3) {
+    cv::Mat f;
+    img.convertTo(f, CV_32F);  // unrounded luma: a dark frame's few grey levels would quantise the spread
+    cv::transform(f, y, cv::Matx13f(0.114f, 0.587f, 0.299f));  // B, G, R -> Y
+  } else {
+    throw std::invalid_argument("rms_contrast: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  }
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(y, mean, stddev);
+  return mean[0] > 0 ? stddev[0] / mean[0] : 0.0;
+}
+
 double uicm(const cv::Mat& bgr, const UiqmOptions& o) {
   require_block_size(o, "uicm");
   require_bgr8(bgr, "uicm", kMinImageSide);

@@ -27,6 +27,14 @@ namespace aie::metrics {
 inline constexpr double kBrightnessScale = 4.0;
 double average_brightness(const cv::Mat& bgr_or_gray);
 
+// RMS contrast: the standard deviation of the luma Y (as average_brightness;
+// gray: the gray value) over its mean, 0 for a black frame. Scattered light
+// adds the same veil B (1 - t) to every pixel, I = J t + B (1 - t), so the
+// contrast falls with the transmission t whatever the scene's brightness:
+// the fusion plugin reads a daylit frame with high contrast as unveiled
+// (plugins/fusion/README.md, "When the plan is lighter than the label").
+double rms_contrast(const cv::Mat& bgr_or_gray);
+
 // Which reading of a metric to follow where implementations and the paper differ.
 enum class Convention {
   kCompatible,  // the widely used implementation (default; matches reference values)

@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include <boost/program_options.hpp>
 
+#include "aie/dataset/sequence.hpp"
 #include "aie/sim/simulate.hpp"
 #include "command.hpp"
 
@@ -38,11 +40,14 @@ class ProgressLine {
 
 int run_simulate(int argc, char** argv) {
   aie::sim::SimulateOptions o;
-  int classifier_set = 0;
+  int classifier_set = 0, per_photo = 0;
+  double holdout = 0.25;
+  std::vector<std::string> photo_dirs;
   std::uint64_t seed = 1;
   po::options_description desc(
       "aie simulate --out DIR [--trajectory loop|lawnmower|figure8] [--condition C] [--frames N] [--seed S]\n"
-      "aie simulate --out DIR --classifier-set N [--scale F] [--seed S]\n\n"
+      "aie simulate --out DIR --classifier-set N [--scale F] [--seed S] [--wide-variation]\n"
+      "aie simulate --out DIR --photos DIR... --per-photo K [--holdout F] [--seed S]\n\n"
       "Renders the 3.0 x 2.0 x 1.5 m test pool with coral-like relief through the paper's camera\n"
       "(640x480, 20 fps) and the underwater image formation model. Conditions: normal, lowlight_A,\n"
       "lowlight_B, lowlight_C, turbid_A, turbid_B, turbid_C, lowlight_turbid, dynamic.\n\nOptions");
@@ -66,6 +71,12 @@ int run_simulate(int argc, char** argv) {
       "png-compression", po::value<int>(&o.png_compression)->default_value(1), "PNG compression 0-9")(
       "classifier-set", po::value<int>(&classifier_set),
       "write N single frames per class into normal/ lowlight/ turbid/ lowlight_turbid/")(
+      "wide-variation", "classifier set: vary light, lamp and camera per frame (sets that carry over)")(
+      "photos", po::value<std::vector<std::string>>(&photo_dirs)->multitoken(),
+      "real photographs (files or folders) seen through the water model, K frames per class each")(
+      "per-photo", po::value<int>(&per_photo)->default_value(0), "frames per class per photograph")(
+      "holdout", po::value<double>(&holdout)->default_value(0.25, "0.25"),
+      "share of the photographs held out into val/ (the rest in train/)")(
       "quiet,q", "no progress output");
   po::variables_map vm;
   try {
@@ -91,14 +102,26 @@ int run_simulate(int argc, char** argv) {
     std::cerr << "aie simulate: --classifier-set needs N >= 1\n";
     return 2;
   }
+  if (!photo_dirs.empty() && per_photo < 1) {
+    std::cerr << "aie simulate: --photos needs --per-photo K >= 1\n";
+    return 2;
+  }
+  o.wide_variation = vm.count("wide-variation") > 0;
   o.seed = seed;
   o.distortion = vm.count("distortion") > 0;
   o.write_depth = vm.count("depth") > 0;
   const bool quiet = vm.count("quiet") > 0;
   ProgressLine progress(!quiet && isatty(STDERR_FILENO));
   const auto start = std::chrono::steady_clock::now();
+  int photo_count = 0;
   try {
-    if (classifier_set > 0) {
+    if (!photo_dirs.empty()) {
+      std::vector<std::string> photos;
+      for (const auto& d : photo_dirs)
+        for (const auto& f : aie::dataset::list_image_files(d, true)) photos.push_back(f);
+      photo_count = static_cast<int>(photos.size()) * 4 * per_photo;
+      aie::sim::simulate_photo_set(o, photos, per_photo, holdout, std::ref(progress));
+    } else if (classifier_set > 0) {
       aie::sim::simulate_classifier_set(o, classifier_set, std::ref(progress));
     } else {
       aie::sim::simulate_sequence(o, std::ref(progress));
@@ -112,7 +135,7 @@ int run_simulate(int argc, char** argv) {
   }
   if (!quiet) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const int n = classifier_set > 0 ? 4 * classifier_set : o.trajectory.frames;
+    const int n = photo_count > 0 ? photo_count : classifier_set > 0 ? 4 * classifier_set : o.trajectory.frames;
     std::fprintf(stderr, "aie simulate: wrote %d images to %s in %.1f s (%.1f images/s)\n", n,
                  o.out_dir.c_str(), s, n / s);
   }

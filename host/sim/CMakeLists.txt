@@ -5,7 +5,8 @@ add_library(aie_sim
   src/renderer.cpp
   src/water.cpp
   src/trajectory.cpp
-  src/simulate.cpp)
+  src/simulate.cpp
+  src/capture.cpp)
 target_include_directories(aie_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(aie_sim
   PUBLIC aie_camera Eigen3::Eigen ${OpenCV_LIBS}

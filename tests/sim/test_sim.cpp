@@ -12,9 +12,11 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/sim/capture.hpp"
 #include "aie/sim/renderer.hpp"
 #include "aie/sim/simulate.hpp"
 #include "aie/sim/trajectory.hpp"
@@ -405,4 +407,99 @@ TEST(SimScene, DrapesAPhotoAndNamesAMissingOne) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/no/such/seabed.jpg"), std::string::npos);
   }
+}
+
+namespace {
+
+double rms_contrast(const cv::Mat& bgr) {
+  cv::Mat gray;
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(gray, mean, sd);
+  return sd[0] / std::max(mean[0], 1e-9);
+}
+
+// A real underwater photograph where the shared data has one, else a fixture frame.
+cv::Mat a_photo() {
+  cv::Mat p = cv::imread(std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/1.jpg", cv::IMREAD_COLOR);
+  if (p.empty()) p = cv::imread(std::string(AIE_SOURCE_DIR) + "/tests/fixtures/datasets/tum_small/rgb/000000.png");
+  return p;
+}
+
+}  // namespace
+
+// The neutral variation is the presets' capture: the wide classifier sets
+// vary only what the presets fix, never the water itself.
+TEST(SimCapture, TheNeutralVariationIsThePresetsCapture) {
+  const Condition c = preset("lowlight_turbid");
+  const WaterParams a = c.to_params(), b = vary_water(c, CaptureVariation{});
+  EXPECT_NEAR(a.ambient_level, b.ambient_level, 1e-12);
+  EXPECT_EQ(a.lamp_power, b.lamp_power);
+  EXPECT_EQ(a.noise_read, b.noise_read);
+  EXPECT_EQ(a.scattering, b.scattering);
+  const cv::Mat photo = a_photo();
+  cv::Mat same = photo.clone();
+  apply_capture(same, CaptureVariation{});
+  EXPECT_EQ(cv::norm(same, photo, cv::NORM_INF), 0.0);
+  // A draw is reproducible and inside its documented ranges.
+  const CaptureVariation v = draw_capture_variation(7), w = draw_capture_variation(7);
+  EXPECT_EQ(v.exposure, w.exposure);
+  EXPECT_GE(v.daylight_falloff, 2.0);
+  EXPECT_LE(v.daylight_falloff, 3.5);
+  EXPECT_LE(v.vignetting, 0.4);
+}
+
+// A photograph seen through the water model obeys the class definitions:
+// darkness dims it, turbidity veils it (lower contrast), and deeper rows
+// lose red first; the same seed gives the same frame.
+TEST(SimCapture, APhotoInWaterIsDarkenedAndVeiledAsTheClassesSay) {
+  const cv::Mat photo = a_photo();
+  ASSERT_FALSE(photo.empty());
+  const CaptureVariation v;
+  Condition clear, dark, murky;
+  dark.darkness = 0.8;
+  murky.turbidity = 0.8;
+  const cv::Mat c = photo_in_water(photo, clear, v, 0.8, 2.0, 1);
+  const cv::Mat d = photo_in_water(photo, dark, v, 0.8, 2.0, 1);
+  const cv::Mat m = photo_in_water(photo, murky, v, 0.8, 2.0, 1);
+  EXPECT_EQ(c.size(), cv::Size(640, 480));
+  EXPECT_LT(average_brightness(d), 0.5 * average_brightness(c));
+  EXPECT_LT(rms_contrast(m), 0.6 * rms_contrast(c));
+  // Far rows (top) keep less red against blue than near rows (bottom).
+  const cv::Scalar top = cv::mean(c.rowRange(0, 60)), bottom = cv::mean(c.rowRange(420, 480));
+  EXPECT_LT(top[2] / top[0], bottom[2] / bottom[0]);
+  EXPECT_EQ(cv::norm(c, photo_in_water(photo, clear, v, 0.8, 2.0, 1), cv::NORM_INF), 0.0);
+  EXPECT_THROW(photo_in_water(photo, clear, v, 0.0, 2.0, 1), std::invalid_argument);
+  EXPECT_THROW(photo_in_water(cv::Mat(), clear, v, 0.5, 2.0, 1), std::invalid_argument);
+}
+
+// No photograph is in both training and validation, and each photograph
+// gives every class.
+TEST(SimPhotoSet, SplitsByPhotographBeforeRendering) {
+  const fs::path dir = temp_dir("sim_photo_set");
+  std::vector<std::string> photos;
+  for (int i = 0; i < 4; ++i)
+    photos.push_back(std::string(AIE_SOURCE_DIR) + "/tests/fixtures/datasets/tum_small/rgb/00000" +
+                     std::to_string(i) + ".png");
+  SimulateOptions o;
+  o.out_dir = dir.string();
+  simulate_photo_set(o, photos, 1, 0.5);
+  std::map<std::string, std::set<std::string>> splits_of;  // photo -> splits
+  std::map<std::string, int> per_split;
+  const auto lines = data_lines(dir / "index.csv");
+  ASSERT_EQ(lines.size(), 17u);  // header + 4 photos x 4 classes
+  for (size_t i = 1; i < lines.size(); ++i) {
+    std::vector<std::string> cells;
+    std::stringstream s(lines[i]);
+    for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 4u);
+    splits_of[cells[3]].insert(cells[1]);
+    ++per_split[cells[1]];
+    EXPECT_TRUE(fs::is_regular_file(dir / cells[0])) << cells[0];
+  }
+  for (const auto& [photo, splits] : splits_of) EXPECT_EQ(splits.size(), 1u) << photo;
+  EXPECT_EQ(per_split["val"], 8);  // 2 of the 4 photographs, 4 classes each
+  EXPECT_EQ(per_split["train"], 8);
+  EXPECT_THROW(simulate_photo_set(o, {"/no/such/photo.png"}, 1, 0.25), std::runtime_error);
+  EXPECT_THROW(simulate_photo_set(o, photos, 1, 1.0), std::invalid_argument);
 }

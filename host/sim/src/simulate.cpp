@@ -15,6 +15,7 @@
 
 #include "aie/camera/pinhole_camera.hpp"
 #include "aie/host/json.hpp"
+#include "aie/sim/capture.hpp"
 #include "aie/sim/renderer.hpp"
 #include "random.hpp"
 
@@ -211,7 +212,7 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     // turbidity that is plain in daylight (0.27) hides in the scene and pose
     // variation of a dark frame: dark turbid frames start at 0.4.
     cond.darkness = dark ? rng.uniform(0.38, 0.92) : rng.uniform(0.0, 0.12);
-    cond.turbidity = turbid ? rng.uniform(dark ? kDarkTurbidMin : 0.27, 0.9) : rng.uniform(0.0, 0.08);
+    cond.turbidity = turbid ? rng.uniform(dark ? kDarkTurbidMin : 0.27, 0.9) : rng.uniform(0.0, o.wide_variation ? 0.12 : 0.08);
     cond.greenness = rng.uniform(0.0, 1.0);
     if (cond.label() != cls) throw std::logic_error("classifier set: strength ranges disagree with labels");
     const SceneOptions& pool = o.scene;
@@ -221,7 +222,14 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = camera_orientation(heading, tilt * kPi / 180.0, rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08));
     T.translation() = Eigen::Vector3d(x, y, z);
-    renderer->render(T, cond.to_params(), derive_seed(o.seed, 3000000 + static_cast<std::uint64_t>(i)), frame);
+    if (o.wide_variation) {
+      const auto variation = draw_capture_variation(derive_seed(o.seed, 4000000 + static_cast<std::uint64_t>(i)));
+      renderer->render(T, vary_water(cond, variation), derive_seed(o.seed, 3000000 + static_cast<std::uint64_t>(i)),
+                       frame);
+      apply_capture(frame.image, variation);
+    } else {
+      renderer->render(T, cond.to_params(), derive_seed(o.seed, 3000000 + static_cast<std::uint64_t>(i)), frame);
+    }
     char name[48];
     std::snprintf(name, sizeof(name), "%s/%06d.png", class_name(cls), i / 4);
     write_png(out / name, frame.image, o.png_compression);
@@ -238,9 +246,63 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
        << ", \"classes\": [\"normal\", \"lowlight\", \"turbid\", \"lowlight_turbid\"],"
        << " \"darkness_ranges\": {\"dark\": [0.38, 0.92], \"light\": [0.0, 0.12]},"
        << " \"turbidity_ranges\": {\"turbid\": [0.27, 0.9], \"turbid_when_dark\": [" << kDarkTurbidMin
-       << ", 0.9], \"clear\": [0.0, 0.08]}},\n"
+       << ", 0.9], \"clear\": [0.0, " << (o.wide_variation ? 0.12 : 0.08) << "]}, \"wide_variation\": "
+       << (o.wide_variation ? "true" : "false") << "},\n"
        << "  \"label_thresholds\": {\"darkness\": " << kLowlightThreshold << ", \"turbidity\": "
        << kTurbidThreshold << "}\n}\n";
+}
+
+void simulate_photo_set(const SimulateOptions& o, const std::vector<std::string>& photos, int per_photo,
+                        double holdout, const Progress& progress) {
+  if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder given");
+  if (per_photo < 1) throw std::invalid_argument("simulate: --per-photo needs N >= 1");
+  if (!(holdout >= 0 && holdout < 1)) throw std::invalid_argument("simulate: --holdout must be in [0, 1)");
+  if (photos.empty()) throw std::invalid_argument("simulate: no photographs given");
+  const fs::path out(o.out_dir);
+  const ConditionClass classes[] = {ConditionClass::normal, ConditionClass::lowlight, ConditionClass::turbid,
+                                    ConditionClass::lowlight_turbid};
+  for (const char* split : {"train", "val"})
+    for (ConditionClass c : classes) prepare_dir(out / split / class_name(c));
+  // The split is by photograph, decided before any frame is drawn.
+  std::vector<size_t> order(photos.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  Rng shuffle(derive_seed(o.seed, 600));
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[shuffle.next() % i]);
+  const size_t n_val = static_cast<size_t>(std::lround(holdout * static_cast<double>(photos.size())));
+  std::vector<bool> is_val(photos.size(), false);
+  for (size_t k = 0; k < n_val; ++k) is_val[order[k]] = true;
+
+  std::ofstream index = open_out(out / "index.csv");
+  index << "path,split,class,photo,darkness,turbidity,greenness,near_m,far_m\n";
+  const int total = static_cast<int>(photos.size()) * 4 * per_photo;
+  int done = 0;
+  for (size_t p = 0; p < photos.size(); ++p) {
+    const cv::Mat photo = cv::imread(photos[p], cv::IMREAD_COLOR);
+    if (photo.empty()) throw std::runtime_error("simulate: " + photos[p] + " cannot be read as an image");
+    Rng rng(derive_seed(o.seed, 700 + p));
+    for (int k = 0; k < 4 * per_photo; ++k) {
+      const ConditionClass cls = classes[k % 4];
+      const bool dark = cls == ConditionClass::lowlight || cls == ConditionClass::lowlight_turbid;
+      const bool turbid = cls == ConditionClass::turbid || cls == ConditionClass::lowlight_turbid;
+      Condition cond;  // the classifier set's ranges (simulate_classifier_set)
+      cond.darkness = dark ? rng.uniform(0.38, 0.92) : rng.uniform(0.0, 0.12);
+      cond.turbidity = turbid ? rng.uniform(dark ? kDarkTurbidMin : 0.27, 0.9) : rng.uniform(0.0, 0.12);
+      cond.greenness = rng.uniform(0.0, 1.0);
+      if (cond.label() != cls) throw std::logic_error("photo set: strength ranges disagree with labels");
+      const double near_m = rng.uniform(0.5, 1.5), far_m = near_m + rng.uniform(0.2, 2.5);
+      const auto variation = draw_capture_variation(rng.next());
+      const cv::Mat img = photo_in_water(photo, cond, variation, near_m, far_m, rng.next());
+      char name[64];
+      std::snprintf(name, sizeof(name), "%s/%s/p%04zu_%02d.png", is_val[p] ? "val" : "train", class_name(cls), p,
+                    k / 4);
+      write_png(out / name, img, o.png_compression);
+      index << name << "," << (is_val[p] ? "val" : "train") << "," << class_name(cls) << "," << photos[p] << ","
+            << cond.darkness << "," << cond.turbidity << "," << cond.greenness << "," << near_m << "," << far_m
+            << "\n";
+      if (progress) progress(++done, total);
+    }
+  }
+  if (!index) throw std::runtime_error("simulate: writing " + (out / "index.csv").string() + " failed");
 }
 
 }  // namespace aie::sim

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "aie/sim/scene.hpp"
 #include "aie/sim/trajectory.hpp"
@@ -21,6 +22,10 @@ struct SimulateOptions {
   bool write_depth = false; // depth/ as 16-bit PNG in 0.1 mm units (range along the optical axis)
   double scale = 1.0;       // image size relative to 640x480 (intrinsics scale with it)
   int png_compression = 1;  // 0-9; low is fast
+  // Classifier sets: vary light, lamp and camera per frame beyond the presets
+  // (aie::sim::draw_capture_variation), and let clear water carry more haze
+  // (turbidity up to 0.12, still clear of the 0.175 threshold).
+  bool wide_variation = false;
 };
 
 // Progress callback: (done, total).
@@ -36,5 +41,14 @@ void simulate_sequence(const SimulateOptions& options, const Progress& progress 
 // parameters, meta.json the generator settings.
 void simulate_classifier_set(const SimulateOptions& options, int per_class,
                              const Progress& progress = {});
+
+// Real photographs seen through the simulator's water model
+// (aie::sim::photo_in_water), `per_photo` frames of each class per photo with
+// the classifier set's strength ranges and a capture variation each. The
+// photos are split before anything is rendered: a seeded `holdout` share of
+// them goes to out_dir/val/<class>/, the rest to out_dir/train/<class>/, so no
+// photograph is in both. index.csv lists every frame with its photo and split.
+void simulate_photo_set(const SimulateOptions& options, const std::vector<std::string>& photos, int per_photo,
+                        double holdout, const Progress& progress = {});
 
 }  // namespace aie::sim

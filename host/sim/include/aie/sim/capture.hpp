@@ -1,0 +1,54 @@
+// What varies between cameras, lamps and recordings but not between the four
+// water classes, for classifier training sets that must carry over to water
+// and cameras the model was not trained on: how fast daylight fades with
+// depth, the lamp's power, cone and aim, the camera's gain, read noise, black
+// level, lens blur, vignetting and compression; and the paper's water model
+// applied to real photographs, so that real scene content is seen through the
+// same physics (and the same class definitions) as the simulator's frames.
+#pragma once
+
+#include <cstdint>
+
+#include <opencv2/core.hpp>
+
+#include "aie/sim/water.hpp"
+
+namespace aie::sim {
+
+// One draw of the nuisance factors. Neutral values leave a render as it was.
+struct CaptureVariation {
+  double daylight_falloff = 3.0;  // ambient light = (1 - darkness)^this (the presets' 3)
+  double lamp_gain = 1.0;         // times the condition's lamp power
+  double lamp_cone_exponent = 12.0;
+  double lamp_tilt_deg = 8.0;
+  double exposure = 1.0;          // camera gain
+  double read_noise_gain = 1.0;   // times the condition's read noise
+  double black_level = 0.0;       // lifted blacks (sensor offset, flare), fraction of full scale
+  double lens_blur_px = 0.0;      // Gaussian sigma of the optics, px at 640x480
+  double vignetting = 0.0;        // light lost at the corners (0 none, 0.4 = 40%)
+  int jpeg_quality = 0;           // 0: none; else re-encoded at this quality (recording compression)
+};
+
+// Draws the factors from ranges wide enough to cover other cameras and lamps
+// (host/sim/README.md, "Classifier sets that carry over").
+CaptureVariation draw_capture_variation(std::uint64_t seed);
+
+// The condition's water parameters with the variation's light, lamp and
+// sensor applied.
+WaterParams vary_water(const Condition& condition, const CaptureVariation& variation);
+
+// Black level, vignetting, lens blur and compression on a rendered 8-bit BGR frame.
+void apply_capture(cv::Mat& bgr, const CaptureVariation& variation);
+
+// A real photograph (8-bit BGR, taken as the scene's radiance in clear water
+// under daylight) seen through `condition`'s water, light and sensor: each row
+// at a range growing towards the top of the frame (a seabed seen obliquely,
+// near_m at the bottom row, far_m at the top), per-channel beam attenuation
+// and the backscattered veil of eq. (3), daylight falling with darkness, the
+// lamp's cone and inverse-square fall-off, forward-scatter blur,
+// Poisson-Gaussian noise, gamma and 8-bit output. Throws std::invalid_argument
+// for an empty or non-BGR8 photo or ranges that are not 0 < near <= far.
+cv::Mat photo_in_water(const cv::Mat& photo_bgr8, const Condition& condition, const CaptureVariation& variation,
+                       double near_m, double far_m, std::uint64_t noise_seed);
+
+}  // namespace aie::sim

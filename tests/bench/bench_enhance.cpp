@@ -88,6 +88,21 @@ void BM_Uiqm(benchmark::State& state) {
 }
 BENCHMARK(BM_Uiqm)->Unit(benchmark::kMillisecond);
 
+// What the host measures per classified frame for the fusion plugin: brightness
+// and UISM (as before), and the RMS contrast its checks added.
+void BM_AssessmentUismAndBrightness(benchmark::State& state) {
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(aie::metrics::average_brightness(frame()));
+    benchmark::DoNotOptimize(aie::metrics::uism(frame()));
+  }
+}
+BENCHMARK(BM_AssessmentUismAndBrightness)->Unit(benchmark::kMillisecond);
+
+void BM_RmsContrast(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::rms_contrast(frame()));
+}
+BENCHMARK(BM_RmsContrast)->Unit(benchmark::kMillisecond);
+
 void BM_Uciqe(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::uciqe(frame()));
 }

@@ -208,19 +208,27 @@ double average_brightness(const cv::Mat& img) {
 
 double rms_contrast(const cv::Mat& img) {
   if (img.empty()) throw std::invalid_argument("rms_contrast: image is empty");
-  cv::Mat y;
-  if (img.type() == CV_8UC1) {
-    y = img;
-  } else if (img.type() == CV_8UC3) {
-    cv::Mat f;
-    img.convertTo(f, CV_32F);  // unrounded luma: a dark frame's few grey levels would quantise the spread
-    cv::transform(f, y, cv::Matx13f(0.114f, 0.587f, 0.299f));  // B, G, R -> Y
-  } else {
+  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
     throw std::invalid_argument("rms_contrast: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  // One pass over the unrounded luma (a dark frame's few grey levels would
+  // quantise the spread), no frame-sized buffer.
+  const bool gray = img.type() == CV_8UC1;
+  double sum = 0, sum_sq = 0;
+  for (int r = 0; r < img.rows; ++r) {
+    const uchar* p = img.ptr<uchar>(r);
+    double row_sum = 0, row_sq = 0;
+    for (int c = 0; c < img.cols; ++c) {
+      const double y = gray ? p[c] : 0.114 * p[3 * c] + 0.587 * p[3 * c + 1] + 0.299 * p[3 * c + 2];
+      row_sum += y;
+      row_sq += y * y;
+    }
+    sum += row_sum;
+    sum_sq += row_sq;
   }
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(y, mean, stddev);
-  return mean[0] > 0 ? stddev[0] / mean[0] : 0.0;
+  const double n = static_cast<double>(img.total());
+  const double mean = sum / n;
+  if (!(mean > 0)) return 0.0;
+  return std::sqrt(std::max(0.0, sum_sq / n - mean * mean)) / mean;
 }
 
 double uicm(const cv::Mat& bgr, const UiqmOptions& o) {

@@ -71,11 +71,13 @@ TEST(AquaVisNetReal, DegradedRealImagesAccuracy) {
     std::cout << '\n';
   }
   std::cout << "written to " << out << '\n';
-  // A floor below the measured 44.6% (README; chance is 25%): the test fails
-  // if the model carries over to real images even less, not on small changes.
-  // The shipped model is weak here (real clear images look "lowlight" next to
-  // the bright simulated pool): fine-tune on the site's images (README).
-  EXPECT_GE(confusion.accuracy(), 0.40);
+  // A floor below the measured 93.5% (README; the model trained on the
+  // simulator alone gave 53.8%): this water model is simpler than the one the
+  // shipped model was trained through, so the figure says how well it
+  // carries over to another degradation of real photographs. Caveat: 3 in 4
+  // of these photographs were in its training set, seen through the
+  // simulator's water (the photograph-disjoint figure is in the README).
+  EXPECT_GE(confusion.accuracy(), 0.85);
 }
 
 TEST(AquaVisNetReal, OceanDarkFramesAreLowLight) {
@@ -96,5 +98,6 @@ TEST(AquaVisNetReal, OceanDarkFramesAreLowLight) {
   std::cout << "OceanDark2: " << total << " frames: normal " << counts[0] << ", lowlight " << counts[1] << ", turbid "
             << counts[2] << ", lowlight_turbid " << counts[3] << "\n";
   ASSERT_GT(total, 0);
-  EXPECT_GE(dark, total / 2) << dark << " of " << total << " labelled lowlight or lowlight_turbid";
+  // Measured 76 of 92 (README); never trained on.
+  EXPECT_GE(dark, total * 3 / 4) << dark << " of " << total << " labelled lowlight or lowlight_turbid";
 }

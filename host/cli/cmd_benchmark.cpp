@@ -3,20 +3,12 @@
 #include <algorithm>
 #include <iostream>
 
-#include <boost/algorithm/string.hpp>
 
 #include "aie/benchmark/benchmark.hpp"
 #include "command.hpp"
 #include "common.hpp"
 
 namespace {
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  boost::split(out, s, boost::is_any_of(","));
-  out.erase(std::remove_if(out.begin(), out.end(), [](const std::string& x) { return x.empty(); }), out.end());
-  return out;
-}
 
 int run_benchmark(int argc, char** argv) {
   namespace po = aie::cli::po;
@@ -41,8 +33,8 @@ int run_benchmark(int argc, char** argv) {
   if (!aie::cli::parse_command_line(argc, argv, desc, nullptr, vm, usage, &rc)) return rc;
   aie::benchmark::Options o;
   o.sequences_dir = vm["sequences"].as<std::string>();
-  o.only = split_list(vm["only"].as<std::string>());
-  o.missions = split_list(vm["missions"].as<std::string>());
+  o.only = aie::cli::split_list(vm["only"].as<std::string>());
+  o.missions = aie::cli::split_list(vm["missions"].as<std::string>());
   o.runs = vm["runs"].as<int>();
   o.max_frames = vm["frames"].as<int64_t>();
   o.deterministic = vm.count("deterministic") > 0;

@@ -21,13 +21,6 @@ namespace fs = boost::filesystem;
 
 namespace {
 
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  boost::split(out, s, boost::is_any_of(","));
-  out.erase(std::remove_if(out.begin(), out.end(), [](const std::string& x) { return x.empty(); }), out.end());
-  return out;
-}
-
 int run_experiment(int argc, char** argv) {
   namespace po = aie::cli::po;
   po::options_description desc("aie experiment");
@@ -45,8 +38,8 @@ int run_experiment(int argc, char** argv) {
   int rc = 0;
   const std::string usage = "aie experiment --out DIR [--conditions a,b] [--missions baseline,default] [--frames N]";
   if (!aie::cli::parse_command_line(argc, argv, desc, nullptr, vm, usage, &rc)) return rc;
-  const auto conditions = split_list(vm["conditions"].as<std::string>());
-  const auto missions = split_list(vm["missions"].as<std::string>());
+  const auto conditions = aie::cli::split_list(vm["conditions"].as<std::string>());
+  const auto missions = aie::cli::split_list(vm["missions"].as<std::string>());
   const fs::path out = vm["out"].as<std::string>();
   const bool quiet = vm.count("quiet") > 0;
   try {

@@ -2,12 +2,22 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
+
+#include <boost/algorithm/string.hpp>
 
 #include "aie/host/json.hpp"
 
 namespace aie::cli {
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  boost::split(out, s, boost::is_any_of(","));
+  out.erase(std::remove_if(out.begin(), out.end(), [](const std::string& x) { return x.empty(); }), out.end());
+  return out;
+}
 
 void add_plugin_options(po::options_description& desc) {
   desc.add_options()("plugin-path", po::value<std::vector<std::string>>()->composing(),

@@ -27,6 +27,9 @@ bool parse_command_line(int argc, char** argv, const po::options_description& de
                         const po::positional_options_description* positional, po::variables_map& vm,
                         const std::string& usage, int* exit_code);
 
+// "a,b,,c" -> {"a", "b", "c"}: a comma-separated option's items, empty ones dropped.
+std::vector<std::string> split_list(const std::string& s);
+
 // "key=value" -> a typed Param (integer, number, true/false, else text).
 aie::v1::Param parse_param_assignment(const std::string& kv);
 

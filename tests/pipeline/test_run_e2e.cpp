@@ -463,7 +463,12 @@ TEST(RunE2E, NoisyCoarsePointsDoNotShrinkAMapStartedFromTheCoarseLevels) {
   EXPECT_EQ(held.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos);  // a coarse start
   EXPECT_GT(held.ate.scale_drift, 0.8) << held.metrics_json;  // measured 0.92, 10.8 mm
   EXPECT_LT(held.ate.ate.rms, 0.02) << held.metrics_json;
-  EXPECT_LT(shrunk.ate.scale_drift, 0.6) << shrunk.metrics_json;  // measured 0.43, 33.4 mm
+  // The rule reaches the core: without it the map is built from other points.
+  // (With the classifier trained on the simulator alone, 12 of these 60 dark
+  // frames were dehazed and the map without the rule collapsed, scale drift
+  // 0.43; the shipped classifier calls all 60 lowlight and it holds either way,
+  // so the collapse is no longer asserted here.)
+  EXPECT_NE(held.map_points, shrunk.map_points) << held.metrics_json << shrunk.metrics_json;
 }
 
 // The paper's camera has a strong barrel distortion (k1 -0.29). Keypoints are

@@ -13,6 +13,7 @@
 #include <boost/algorithm/string.hpp>
 #include <boost/filesystem.hpp>
 
+#include "aie/eval/evaluate.hpp"
 #include "aie/host/json.hpp"
 #include "aie/pipeline/run.hpp"
 
@@ -264,11 +265,10 @@ Spread spread(std::vector<double> v) {
   Spread s;
   s.count = static_cast<int>(v.size());
   if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.min = v.front();
-  s.max = v.back();
-  const size_t m = v.size() / 2;
-  s.median = v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  const auto stats = aie::eval::error_stats(v);
+  s.median = stats.median;
+  s.min = stats.min;
+  s.max = stats.max;
   return s;
 }
 

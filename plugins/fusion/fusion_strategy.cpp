@@ -78,10 +78,11 @@ aie::v1::Step after_dehaze_step(const StrategyConfig& c, std::ostringstream& why
 
 namespace {
 
-// The classifier's probability that the frame has a degradation: the sum over
-// the labels that include it. Without probabilities, the label's word.
-double probability_of(const aie::v1::FrameAssessment& a, const char* single, bool label_has_it) {
-  if (a.probabilities_size() == 0) return label_has_it ? 1.0 : 0.0;
+// The classifier's probability that the frame has the degradation its label
+// claims: the sum over the labels that include it (`single` and
+// lowlight_turbid). Without probabilities, the label's word.
+double probability_of(const aie::v1::FrameAssessment& a, const char* single) {
+  if (a.probabilities_size() == 0) return 1.0;
   double p = 0;
   for (const auto& c : a.probabilities())
     if (c.label() == single || c.label() == "lowlight_turbid") p += c.probability();
@@ -106,7 +107,7 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
   std::ostringstream veto;
   bool dark = label_dark, turbid = label_turbid;
   if (dark) {
-    const double p = probability_of(a, "lowlight", true);
+    const double p = probability_of(a, "lowlight");
     if (p < c.min_confidence) {
       dark = false;
       veto << "not dark: P(dark) " << p << " < " << c.min_confidence << "; ";
@@ -116,7 +117,7 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
     }
   }
   if (turbid) {
-    const double p = probability_of(a, "turbid", true);
+    const double p = probability_of(a, "turbid");
     if (p < c.min_confidence) {
       turbid = false;
       veto << "not turbid: P(turbid) " << p << " < " << c.min_confidence << "; ";

@@ -90,6 +90,21 @@ TEST(BenchmarkLabels, RefusesAnUnknownClassNamingTheLine) {
             std::string::npos);
 }
 
+// A bad labels.txt is found before the first run, not after hours of them.
+TEST(BenchmarkLabels, ABadLabelsFileStopsTheBenchmarkBeforeAnyRun) {
+  const fs::path d = scratch("bad_labels");
+  fs::create_directories(d / "seq");
+  std::ofstream((d / "seq" / "video.mp4").string()) << "not a video";
+  std::ofstream((d / "seq" / "labels.txt").string()) << "0.0 normal\n0.05 hazy\n";
+  Options o;
+  o.sequences_dir = d.string();
+  o.out_dir = (d / "out").string();
+  o.runs = 1;
+  o.quiet = true;
+  EXPECT_NE(error_of([&] { run_benchmark(o); }).find("labels.txt:2: unknown class 'hazy'"), std::string::npos);
+  EXPECT_FALSE(fs::exists(d / "out" / "runs"));
+}
+
 TEST(BenchmarkSequences, FindsVideoAndTumSequencesAndRefusesUnknownNames) {
   const fs::path d = scratch("sequences");
   fs::create_directories(d / "b_video");

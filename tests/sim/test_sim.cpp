@@ -503,3 +503,31 @@ TEST(SimPhotoSet, SplitsByPhotographBeforeRendering) {
   EXPECT_THROW(simulate_photo_set(o, {"/no/such/photo.png"}, 1, 0.25), std::runtime_error);
   EXPECT_THROW(simulate_photo_set(o, photos, 1, 1.0), std::invalid_argument);
 }
+
+// The wide set keeps the plain set's poses and classes but sees them through
+// other lamps and cameras: the frames differ, the classes still hold (dark
+// frames darker), and meta.json says which set it is.
+TEST(SimClassifierSet, AWideSetVariesTheCaptureButKeepsTheClasses) {
+  const fs::path plain = temp_dir("sim_classifier_plain"), wide = temp_dir("sim_classifier_wide");
+  SimulateOptions o;
+  o.scale = 0.2;
+  o.out_dir = plain.string();
+  simulate_classifier_set(o, 3);
+  o.out_dir = wide.string();
+  o.wide_variation = true;
+  simulate_classifier_set(o, 3);
+  std::ifstream meta((wide / "meta.json").string());
+  const std::string m((std::istreambuf_iterator<char>(meta)), std::istreambuf_iterator<char>());
+  EXPECT_NE(m.find("\"wide_variation\": true"), std::string::npos) << m;
+  double changed = 0, dark = 0, light = 0;
+  for (int i = 0; i < 3; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    const cv::Mat a = cv::imread((plain / "normal" / name).string()), b = cv::imread((wide / "normal" / name).string());
+    changed += cv::norm(a, b, cv::NORM_L1) / a.total();
+    dark += average_brightness(cv::imread((wide / "lowlight" / name).string()));
+    light += average_brightness(b);
+  }
+  EXPECT_GT(changed / 3, 1.0);  // mean absolute change per pixel (sum of 3 channels, 8-bit)
+  EXPECT_LT(dark, light * 0.7);
+}

@@ -50,3 +50,29 @@ TEST(SimCli, SimulateThenEvaluate) {
   EXPECT_EQ(run(aie + " simulate --help", &rc).find("--classifier-set") != std::string::npos, true);
   EXPECT_EQ(rc, 0);
 }
+
+// `aie simulate --photos`: a folder of photographs becomes train/ and val/
+// class folders, split by photograph; without --per-photo it is refused.
+TEST(SimCli, PhotographsThroughTheWaterModelSplitByPhotograph) {
+  const std::string aie = std::string(AIE_BINARY_DIR) + "/bin/aie";
+  if (!fs::exists(aie)) GTEST_SKIP() << "build the aie target first (" << aie << ")";
+  const fs::path dir = fs::path(AIE_BINARY_DIR) / "test_tmp" / "sim_cli_photos";
+  fs::remove_all(dir);
+  const std::string photos = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/datasets/tum_small/rgb";
+  int rc = 0;
+  std::string out = run(aie + " simulate --out " + dir.string() + " --photos " + photos +
+                            " --per-photo 1 --holdout 0.5 --quiet",
+                        &rc);
+  ASSERT_EQ(rc, 0) << out;
+  int train = 0, val = 0;
+  for (const char* cls : {"normal", "lowlight", "turbid", "lowlight_turbid"}) {
+    for (fs::directory_iterator it(dir / "train" / cls), end; it != end; ++it) ++train;
+    for (fs::directory_iterator it(dir / "val" / cls), end; it != end; ++it) ++val;
+  }
+  EXPECT_GT(train, 0);
+  EXPECT_GT(val, 0);
+  EXPECT_EQ(train + val, 4 * 4);  // the fixture's 4 photographs, one frame per class each
+  out = run(aie + " simulate --out " + dir.string() + " --photos " + photos + " --quiet", &rc);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("--per-photo"), std::string::npos) << out;
+}

@@ -85,7 +85,9 @@ Spread spread_of(const Cell& c, F get) {
   return spread(v);
 }
 
-RunFigures figures_of(const aie::pipeline::RunSummary& s, const Sequence& seq) {
+using Labels = std::vector<std::pair<double, std::string>>;
+
+RunFigures figures_of(const aie::pipeline::RunSummary& s, const Labels& truth) {
   RunFigures f;
   f.initialized = s.init_time_s >= 0;
   if (s.has_ate) {
@@ -103,7 +105,7 @@ RunFigures figures_of(const aie::pipeline::RunSummary& s, const Sequence& seq) {
   f.init_s = f.initialized ? s.init_time_s : NAN;
   f.fps = s.fps;
   f.peak_rss_mb = s.peak_rss_mb;
-  if (!seq.labels.empty() && !s.frame_labels.empty()) f.labels = label_accuracy(read_labels(seq.labels), s.frame_labels);
+  if (!truth.empty() && !s.frame_labels.empty()) f.labels = label_accuracy(truth, s.frame_labels);
   return f;
 }
 
@@ -134,7 +136,7 @@ std::map<std::string, ReferenceRow> read_reference_table(const std::string& path
   int no = 0;
   std::vector<std::string> header;
   bool in_table = false, found = false;
-  int ate = -1, tracked = -1, maps = -1, kfs = -1, pts = -1;
+  int ate = -1, tracked = -1, maps = -1;
   while (std::getline(in, line)) {
     ++no;
     auto cells = table_cells(line);
@@ -147,14 +149,12 @@ std::map<std::string, ReferenceRow> read_reference_table(const std::string& path
     if (header.empty()) {
       header = cells;
       const std::string first = lower(header[0]);
-      ate = tracked = maps = kfs = pts = -1;
+      ate = tracked = maps = -1;
       for (size_t i = 0; i < header.size(); ++i) {
         const std::string h = lower(header[i]);
         if (h.rfind("ate", 0) == 0 && ate < 0) ate = static_cast<int>(i);  // "ATE RMS (mm)", not "water"
         if (h.find("tracked") != std::string::npos) tracked = static_cast<int>(i);
         if (h == "maps") maps = static_cast<int>(i);
-        if (h == "keyframes") kfs = static_cast<int>(i);
-        if (h == "map points") pts = static_cast<int>(i);
       }
       in_table = (first == "folder" || first == "sequence") && ate >= 0;
       continue;
@@ -169,8 +169,6 @@ std::map<std::string, ReferenceRow> read_reference_table(const std::string& path
     r.ate_mm = first_number(cells[static_cast<size_t>(ate)]);
     if (tracked >= 0) r.tracked_pct = first_number(cells[static_cast<size_t>(tracked)]);
     if (maps >= 0) r.maps = cells[static_cast<size_t>(maps)];
-    if (kfs >= 0) r.keyframes = cells[static_cast<size_t>(kfs)];
-    if (pts >= 0) r.map_points = cells[static_cast<size_t>(pts)];
     rows[r.sequence] = r;
   }
   if (!found)
@@ -289,6 +287,9 @@ Result run_benchmark(const Options& o) {
       res.reference_path.clear();
     }
   }
+  std::map<std::string, Labels> truth;  // read before the first run: a bad file costs no run
+  for (const auto& seq : sequences)
+    if (!seq.labels.empty()) truth[seq.name] = read_labels(seq.labels);
   const int total = static_cast<int>(sequences.size() * o.missions.size()) * o.runs;
   int done = 0;
   for (const auto& seq : sequences) {
@@ -310,8 +311,7 @@ Result run_benchmark(const Options& o) {
           std::cerr << "[" << ++done << "/" << total << "] " << mission << " on " << seq.name << ", run " << k + 1
                     << " of " << o.runs << '\n';
         const auto summary = aie::pipeline::run(ro);
-        cell.runs.push_back(figures_of(summary, seq));
-        if (o.on_run) o.on_run(cell, cell.runs.back());
+        cell.runs.push_back(figures_of(summary, truth[seq.name]));
       }
       res.cells.push_back(cell);
     }

@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -21,12 +20,11 @@ struct ReferenceRow {
   std::optional<double> ate_mm;       // over its largest map
   std::optional<double> tracked_pct;  // frames with a pose
   std::string maps;                   // as written ("1", "1–2")
-  std::string keyframes, map_points;
 };
 
 // Reads the first Markdown table of `path` whose header's first cell is
-// "folder" or "sequence" and that has a column whose header starts with "ATE"; "tracked", "maps",
-// "keyframes" and "map points" columns are read where present. Numbers are
+// "folder" or "sequence" and that has a column whose header starts with "ATE";
+// "tracked" and "maps" columns are read where present. Numbers are
 // taken from the cell's first number ("~50%" -> 50). Throws
 // std::runtime_error naming the file when it cannot be read or has no such
 // table, and naming file:line for a row with fewer cells than the header.
@@ -95,8 +93,6 @@ struct Options {
   std::string out_dir;         // runs/<sequence>__<mission>__<k>/, results.md, results.json
   std::vector<std::string> plugin_paths;
   bool quiet = false, progress = false;
-  // Called after each run (tests, progress); may be empty.
-  std::function<void(const Cell&, const RunFigures&)> on_run;
 };
 
 struct Result {
@@ -105,9 +101,11 @@ struct Result {
   std::string reference_path;
 };
 
-// Runs every mission over every sequence `runs` times. Throws what aie run
-// throws for a bad mission or sequence, std::runtime_error for options that
-// cannot run (no sequence, runs < 1).
+// Runs every mission over every sequence `runs` times. Every labels.txt and
+// the reference table are read before the first run, so a bad one stops the
+// benchmark before any time is spent. Throws what aie run throws for a bad
+// mission or sequence, std::runtime_error for options that cannot run (no
+// sequence, runs < 1) and for a bad labels.txt or --reference file.
 Result run_benchmark(const Options& options);
 
 // The table: one row per sequence and mission (median, min-max over the runs)

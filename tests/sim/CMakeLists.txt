@@ -1,4 +1,4 @@
-aie_add_test(test_sim SOURCES test_sim.cpp LIBS aie_sim aie_camera Boost::filesystem ${OpenCV_LIBS})
+aie_add_test(test_sim SOURCES test_sim.cpp LIBS aie_sim aie_camera aie_metrics Boost::filesystem ${OpenCV_LIBS})
 aie_add_test(test_sim_cli_e2e SOURCES test_sim_cli_e2e.cpp LIBS Boost::filesystem LABELS e2e)
 if(TARGET aie)
   add_dependencies(test_sim_cli_e2e aie)

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/metrics/metrics.hpp"
 #include "aie/sim/capture.hpp"
 #include "aie/sim/renderer.hpp"
 #include "aie/sim/simulate.hpp"
@@ -411,14 +412,6 @@ TEST(SimScene, DrapesAPhotoAndNamesAMissingOne) {
 
 namespace {
 
-double rms_contrast(const cv::Mat& bgr) {
-  cv::Mat gray;
-  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-  cv::Scalar mean, sd;
-  cv::meanStdDev(gray, mean, sd);
-  return sd[0] / std::max(mean[0], 1e-9);
-}
-
 // A real underwater photograph where the shared data has one, else a fixture frame.
 cv::Mat a_photo() {
   cv::Mat p = cv::imread(std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/1.jpg", cv::IMREAD_COLOR);
@@ -464,7 +457,7 @@ TEST(SimCapture, APhotoInWaterIsDarkenedAndVeiledAsTheClassesSay) {
   const cv::Mat m = photo_in_water(photo, murky, v, 0.8, 2.0, 1);
   EXPECT_EQ(c.size(), cv::Size(640, 480));
   EXPECT_LT(average_brightness(d), 0.5 * average_brightness(c));
-  EXPECT_LT(rms_contrast(m), 0.6 * rms_contrast(c));
+  EXPECT_LT(aie::metrics::rms_contrast(m), 0.6 * aie::metrics::rms_contrast(c));
   // Far rows (top) keep less red against blue than near rows (bottom).
   const cv::Scalar top = cv::mean(c.rowRange(0, 60)), bottom = cv::mean(c.rowRange(420, 480));
   EXPECT_LT(top[2] / top[0], bottom[2] / bottom[0]);

@@ -35,8 +35,7 @@ struct TwoViewParams {
   // ...and take it only when its translation is nearer the ambiguous model's
   // best motion than any rival's. The fundamental matrix is degenerate on a
   // plane, so where the homography cannot tell a plane's two motions apart it
-  // can land on either; it was seen to take the twin (slam/README.md, "A
-  // plane's two motions").
+  // can land on either (docs/design/0009-plane-third-view.md).
   bool other_model_must_agree = true;
 };
 

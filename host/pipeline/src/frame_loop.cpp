@@ -1,0 +1,104 @@
+// The frame loop of a run: reader -> classifier -> assessment -> plan ->
+// enhancers (the chain) -> SLAM -> frames.csv, one frame at a time.
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "run_parts.hpp"
+
+namespace aie::pipeline {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// The labels and enhancement failures of the summary; the first failures
+// are said on stderr.
+void count_enhancement(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, RunSummary& sum) {
+  if (enh.failed) {
+    ++sum.enhancement_failures;
+    if (sum.enhancement_failures <= 5)
+      std::cerr << "aie run: frame " << frame.index << " (" << frame.path << "): " << enh.error
+                << "; SLAM gets it unenhanced\n";
+  }
+  if (!enh.label.empty()) {
+    ++sum.labels[enh.label];
+    sum.frame_labels.emplace_back(frame.timestamp, enh.label);
+  }
+}
+
+// The enhanced frame at the size the SLAM tracks at.
+cv::Mat tracking_image(const OpenedRun& run, const aie::dataset::Frame& frame, const cv::Mat& enhanced) {
+  if (!run.resize) return enhanced;
+  // Only frames of the calibrated size: resizing any other would hide a wrong camera file.
+  if (enhanced.cols != run.source_camera.width || enhanced.rows != run.source_camera.height)
+    throw std::runtime_error(frame.path + ": the frame is " + std::to_string(enhanced.cols) + "x" +
+                             std::to_string(enhanced.rows) + " but " + run.camera_source + " calibrates " +
+                             std::to_string(run.source_camera.width) + "x" +
+                             std::to_string(run.source_camera.height));
+  cv::Mat resized;
+  cv::resize(enhanced, resized, cv::Size(run.camera.width, run.camera.height), 0, 0, cv::INTER_LINEAR);
+  return resized;
+}
+
+void save_enhanced(const OpenedRun& run, const aie::dataset::Frame& frame, const cv::Mat& enhanced) {
+  std::ostringstream name;
+  name << std::setw(6) << std::setfill('0') << frame.index << ".png";
+  cv::imwrite((run.out / "enhanced" / name.str()).string(), enhanced);
+}
+
+// The live line on stderr: frames done, fps, tracking state, label and chain, ETA.
+void show_progress(int64_t done, int64_t expected, double elapsed_s, const aie::slam::TrackResult& tracked,
+                   const aie::host::FrameEnhancement& enh) {
+  const double fps = done / std::max(elapsed_s, 1e-9);
+  std::cerr << "\rframe " << done;
+  if (expected > 0) std::cerr << "/" << expected;
+  std::cerr << "  " << std::setprecision(1) << std::fixed << fps << " fps  " << aie::slam::to_string(tracked.state)
+            << "  " << (enh.label.empty() ? enh.chain : enh.label + " -> " + enh.chain);
+  if (expected > 0) std::cerr << "  ETA " << static_cast<int>((expected - done) / std::max(fps, 1e-9)) << " s";
+  std::cerr << "        " << std::flush;
+}
+
+}  // namespace
+
+FrameLoopResult run_frame_loop(OpenedRun& run, const RunOptions& o, RunSummary& sum) {
+  FrameLoopResult loop;
+  const bool progress = o.progress && !o.quiet;
+  const int64_t expected = static_cast<int64_t>(run.sequence->size());
+  const auto t_start = Clock::now();
+  aie::dataset::Frame frame;
+  while ((o.max_frames < 0 || loop.frames < o.max_frames) && run.sequence->next(frame)) {
+    if (std::isnan(loop.first_timestamp)) loop.first_timestamp = frame.timestamp;
+    loop.last_timestamp = frame.timestamp;
+    const auto enh = run.chain->process(frame.image, frame.index, frame.timestamp);
+    count_enhancement(frame, enh, sum);
+    const auto t0 = Clock::now();
+    aie::slam::FrameInfo info;
+    info.enhanced = !enh.failed && !enh.steps.empty();
+    const auto tracked = run.slam->track(tracking_image(run, frame, enh.image), frame.timestamp, info);
+    const double slam_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (o.save_enhanced) save_enhanced(run, frame, enh.image);
+    run.frames_csv->write(frame, enh, slam_ms, tracked);
+    ++loop.frames;
+    if (progress && (loop.frames % 5 == 0 || loop.frames == expected))
+      show_progress(loop.frames, expected, seconds_since(t_start), tracked, enh);
+  }
+  if (progress) std::cerr << '\n';
+  // fps counts the frame loop only: the final BA after it is reported apart.
+  loop.loop_s = seconds_since(t_start);
+  if (progress && run.slam_config.final_ba_iterations > 0) std::cerr << "final BA over the whole map...\n";
+  run.slam->shutdown();
+  loop.wall_s = seconds_since(t_start);
+  return loop;
+}
+
+}  // namespace aie::pipeline

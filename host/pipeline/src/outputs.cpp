@@ -1,0 +1,274 @@
+// What a run writes: frames.csv as it goes; once the frames are done, the
+// trajectories, the map, metrics.json and the error against the ground truth.
+#include <sys/resource.h>
+
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "aie/eval/trajectory.hpp"
+#include "aie/host/json.hpp"
+#include "run_parts.hpp"
+
+namespace aie::pipeline {
+
+using aie::host::JsonObject;
+
+double peak_rss_mb() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;  // Linux reports KiB
+}
+
+void write_ply(const std::string& path, const std::vector<std::array<double, 3>>& points) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  f << "ply\nformat ascii 1.0\ncomment aie map points (world frame of the largest map)\nelement vertex "
+    << points.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  f << std::setprecision(7);
+  for (const auto& p : points) f << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+}
+
+namespace {
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// frames.csv's brightness, uism, contrast and confidence (the classifier's probability
+// of its label): what the fusion plugin decided from; empty cells without a
+// classifier.
+std::string measurements_csv(const aie::host::FrameEnhancement& enh) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(4);
+  const auto& m = enh.assessment.metrics();
+  if (m.has_brightness()) o << m.brightness();
+  o << ',';
+  if (m.has_uism()) o << m.uism();
+  o << ',';
+  if (m.has_contrast()) o << m.contrast();
+  o << ',';
+  for (const auto& p : enh.classification.probabilities())
+    if (p.label() == enh.label) o << p.probability();
+  return o.str();
+}
+
+aie::eval::Trajectory to_trajectory(const std::vector<aie::slam::StampedPose>& poses, int64_t only_map = -1) {
+  aie::eval::Trajectory t;
+  for (const auto& p : poses) {
+    if (only_map >= 0 && static_cast<int64_t>(p.map_id) != only_map) continue;
+    aie::eval::StampedPose s;
+    s.timestamp = p.timestamp;
+    s.t = p.T_world_cam.translation();
+    s.q = Eigen::Quaterniond(p.T_world_cam.rotation());
+    t.poses.push_back(s);
+  }
+  return t;
+}
+
+double path_length(const aie::eval::Trajectory& t) {
+  double d = 0;
+  for (size_t i = 1; i < t.poses.size(); ++i) d += (t.poses[i].t - t.poses[i - 1].t).norm();
+  return d;
+}
+
+struct LargestMap {
+  int64_t id = -1;  // -1: no pose
+  int frames = 0;
+};
+
+// Poses of different maps have different frames and scales: the map that
+// tracked the most frames is the one evaluated, and each map gets its own
+// file when there are several.
+LargestMap write_trajectories(const boost::filesystem::path& out, const std::vector<aie::slam::StampedPose>& traj,
+                              const std::vector<aie::slam::StampedPose>& kf_traj) {
+  aie::eval::write_tum(to_trajectory(traj), (out / "trajectory.txt").string());
+  aie::eval::write_tum(to_trajectory(kf_traj), (out / "keyframes.txt").string());
+  std::map<uint64_t, int> per_map;
+  for (const auto& p : traj) ++per_map[p.map_id];
+  LargestMap largest;
+  for (const auto& [id, count] : per_map)
+    if (count > largest.frames) largest.frames = count, largest.id = static_cast<int64_t>(id);
+  if (per_map.size() > 1)
+    for (const auto& [id, count] : per_map)
+      aie::eval::write_tum(to_trajectory(traj, static_cast<int64_t>(id)),
+                           (out / ("trajectory_map" + std::to_string(id) + ".txt")).string());
+  return largest;
+}
+
+void fill_summary(const aie::slam::Stats& stats, const aie::slam::Config& cfg, const OpenedRun& run,
+                  const FrameLoopResult& loop, RunSummary& sum) {
+  sum.frames_total = static_cast<int>(loop.frames);
+  sum.frames_tracked = stats.frames_tracked;
+  sum.frames_posed_after_init = stats.frames_posed_after_init;
+  sum.frames_skipped = static_cast<int>(run.sequence->issues().size());
+  sum.init_time_s = stats.init_time_s;
+  sum.tracking_duration_s = stats.tracking_duration_s;
+  sum.keyframes = stats.keyframes;
+  sum.map_points = stats.map_points;
+  sum.maps = stats.maps;
+  sum.fps = loop.frames / std::max(loop.loop_s, 1e-9);
+  sum.peak_rss_mb = peak_rss_mb();
+  sum.waits_for_local_mapping = cfg.threaded && cfg.wait_for_local_mapping;
+  sum.mapping_wait_s = stats.mapping_wait_s;
+}
+
+// metrics.json up to the ground truth's figures.
+JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoopResult& loop,
+                       const aie::slam::Stats& stats, const RunSummary& sum) {
+  const auto& cfg = run.slam_config;
+  const int64_t n = loop.frames;
+  JsonObject m;
+  m.add("mission", run.mission.config.name())
+      .add("dataset", o.dataset)
+      .add("camera", run.camera_source)
+      .raw("slam_image_size", "[" + std::to_string(run.camera.width) + ", " + std::to_string(run.camera.height) + "]")
+      .add("frames_total", sum.frames_total)
+      .add("frames_tracked", sum.frames_tracked)
+      .add("frames_posed_after_init", sum.frames_posed_after_init)
+      .add("frames_skipped", sum.frames_skipped)
+      .add("tracked_fraction", n ? static_cast<double>(sum.frames_tracked) / n : 0.0)
+      .add("frames_in_largest_map", sum.frames_in_largest_map)
+      .add("largest_map_fraction", n ? static_cast<double>(sum.frames_in_largest_map) / n : 0.0)
+      .add("enhancement_failures", sum.enhancement_failures)
+      .add("initialized", stats.init_time_s >= 0);
+  if (stats.init_time_s >= 0)
+    m.add("init_time_s", stats.init_time_s).add("init_min_parallax_deg", stats.init_min_parallax_deg);
+  else
+    m.raw("init_time_s", "null");
+  m.add("tracking_duration_s", sum.tracking_duration_s)
+      .add("sequence_duration_s", std::isnan(loop.first_timestamp) ? 0.0 : loop.last_timestamp - loop.first_timestamp)
+      .add("keyframes", sum.keyframes)
+      .add("map_points", sum.map_points)
+      .add("maps", sum.maps)
+      .add("fps", sum.fps)
+      .add("wall_s", loop.wall_s)
+      .add("peak_rss_mb", sum.peak_rss_mb)
+      .add("deterministic", cfg.deterministic)
+      .add("threaded_mapping", cfg.threaded)
+      .add("waits_for_local_mapping", sum.waits_for_local_mapping)
+      .add("local_ba_cut_short", stats.local_ba_aborted)
+      .add("final_ba_iterations", cfg.final_ba_iterations)
+      .add("final_ba_skipped_maps", stats.final_ba_skipped_maps);
+  JsonObject orb;
+  orb.add("features", cfg.features)
+      .add("levels", cfg.levels)
+      .add("scale_factor", cfg.scale_factor)
+      .add("ini_fast", cfg.ini_fast)
+      .add("min_fast", cfg.min_fast);
+  m.add("orb", orb);
+  // Where the SLAM's time went: total wall ms per step (track_wait_for_mapping:
+  // tracking waiting for local mapping).
+  JsonObject steps;
+  for (const auto& [step, total] : stats.step_times_ms) steps.add(step, total.first);
+  m.add("slam_step_ms", steps);
+  JsonObject failures;
+  for (const auto& [reason, count] : stats.init_failures) failures.add(reason, count);
+  m.add("init_failures", failures);
+  m.add("init_all_level_attempts", stats.init_all_level_attempts);
+  JsonObject labels;
+  for (const auto& [label, count] : sum.labels) labels.add(label, count);
+  m.add("labels", labels);
+  return m;
+}
+
+// The largest map against the ground truth: ATE, the windowed error and the
+// error of the two-view start, into summary and metrics.json. A broken
+// ground-truth file must not cost the run its outputs: the trajectory and map
+// are written; the metrics say why there is no ATE.
+void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
+                                   const std::vector<aie::slam::StampedPose>& traj,
+                                   const std::vector<aie::slam::StampedPose>& kf_traj, int64_t main_map,
+                                   RunSummary& sum, JsonObject& m) {
+  try {
+    const auto gt = seq.groundtruth();
+    sum.distance_travelled_m = path_length(gt);
+    m.add("distance_travelled_m", sum.distance_travelled_m);
+    const auto est = to_trajectory(traj, main_map);
+    aie::eval::EvalOptions eo;
+    eo.align = aie::eval::Alignment::sim3;
+    sum.ate = aie::eval::evaluate(est, gt, eo);
+    sum.has_ate = true;
+    m.add("ate_rms", sum.ate.ate.rms)
+        .add("ate_mean", sum.ate.ate.mean)
+        .add("ate_median", sum.ate.ate.median)
+        .add("ate_max", sum.ate.ate.max)
+        .add("ate_rms_percent_of_distance",
+             sum.distance_travelled_m > 0 ? 100.0 * sum.ate.ate.rms / sum.distance_travelled_m : 0.0)
+        .add("ate_matched", static_cast<unsigned long>(sum.ate.matched))
+        .add("ate_coverage", sum.ate.coverage)
+        .add("scale_drift", sum.ate.scale_drift)  // null when NaN
+        .add("ate_map", static_cast<long long>(main_map));
+    sum.window_ate = aie::eval::windowed_ate(est, gt, kErrorWindowS, eo);
+    JsonObject w;
+    w.add("window_s", kErrorWindowS).add("windows", static_cast<unsigned long>(sum.window_ate.rms.size()));
+    if (sum.window_ate.rms.empty())
+      w.raw("rms_median", "null").raw("rms_max", "null");
+    else
+      w.add("rms_median", sum.window_ate.stats.median).add("rms_max", sum.window_ate.stats.max);
+    m.add("window_ate", w);
+    // A wrong or imprecise two-view start bends all that follows: say how
+    // far it was from the truth.
+    const auto kfs = to_trajectory(kf_traj, main_map);
+    if (kfs.size() >= 2) {
+      try {
+        sum.init_error = aie::eval::relative_motion_error(kfs, gt, kfs.poses[0].timestamp, kfs.poses[1].timestamp);
+        sum.has_init_error = true;
+        m.add("init_rotation_error_deg", sum.init_error.rotation_deg)
+            .add("init_direction_error_deg", sum.init_error.direction_deg);
+      } catch (const std::invalid_argument& e) {
+        // The ground truth does not cover the first keyframes: no figure, and why.
+        m.raw("init_rotation_error_deg", "null")
+            .raw("init_direction_error_deg", "null")
+            .add("init_error_reason", e.what());
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "aie run: no ATE: " << e.what() << '\n';
+    m.raw("ate_rms", "null").add("ate_error", e.what());
+  }
+}
+
+}  // namespace
+
+FramesCsv::FramesCsv(const std::string& path) : file_(path) {
+  if (!file_) throw std::runtime_error(path + ": cannot write");
+  file_ << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
+           "contrast,confidence,error\n";
+}
+
+void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,
+                      const aie::slam::TrackResult& tr) {
+  file_ << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ',' << csv_field(enh.label)
+        << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms << ',' << slam_ms << ','
+        << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
+        << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << '\n';
+}
+
+void write_outputs(const OpenedRun& run, const FrameLoopResult& loop, const RunOptions& o, RunSummary& sum) {
+  const auto& cfg = run.slam_config;
+  const auto stats = run.slam->stats();
+  if (stats.final_ba_skipped_maps > 0 && !o.quiet)
+    std::cerr << "final BA skipped for " << stats.final_ba_skipped_maps << " map(s) with more than "
+              << cfg.final_ba_max_keyframes << " keyframes (slam.final_ba_max_keyframes)\n";
+  const auto traj = run.slam->trajectory();
+  const auto kf_traj = run.slam->keyframe_trajectory();
+  const LargestMap largest = write_trajectories(run.out, traj, kf_traj);
+  sum.frames_in_largest_map = largest.frames;
+  std::vector<std::array<double, 3>> pts;
+  for (const auto& p : run.slam->map_points()) pts.push_back({p.x(), p.y(), p.z()});
+  write_ply((run.out / "map.ply").string(), pts);
+
+  fill_summary(stats, cfg, run, loop, sum);
+  JsonObject m = run_metrics(run, o, loop, stats, sum);
+  if (!run.sequence->groundtruth_path().empty())
+    evaluate_against_ground_truth(*run.sequence, traj, kf_traj, largest.id, sum, m);
+  sum.metrics_json = m.str();
+  std::ofstream((run.out / "metrics.json").string()) << sum.metrics_json << '\n';
+}
+
+}  // namespace aie::pipeline

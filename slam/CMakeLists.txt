@@ -18,8 +18,12 @@ if(TARGET aie_camera)
     src/geometry/two_view.cpp
     src/optimize/bundle_adjustment.cpp
     src/module/initializer.cpp
+    src/module/keyframe_policy.cpp
+    src/module/pre_init_poser.cpp
+    src/module/trajectory_recorder.cpp
     src/module/tracking.cpp
     src/module/local_mapping.cpp
+    src/log.cpp
     src/system.cpp)
   target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(aie_slam

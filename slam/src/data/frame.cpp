@@ -52,4 +52,13 @@ int Frame::matched_inliers() const {
   return n;
 }
 
+void discard_outliers(Frame& frame) {
+  for (size_t i = 0; i < frame.size(); ++i) {
+    if (frame.outlier[i]) {
+      frame.map_points[i].reset();
+      frame.outlier[i] = false;
+    }
+  }
+}
+
 }  // namespace aie::slam

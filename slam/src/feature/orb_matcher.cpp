@@ -165,6 +165,16 @@ int search_by_projection(Frame& current, const Frame& last, double radius_px, bo
   return n;
 }
 
+int match_last_frame(Frame& frame, const Frame& last) {
+  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+  int matches = search_by_projection(frame, last, kProjectionRadiusPx);
+  if (matches < kMinProjectionMatches) {
+    std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+    matches = search_by_projection(frame, last, 2 * kProjectionRadiusPx);
+  }
+  return matches;
+}
+
 int search_by_projection(Frame& current, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px,
                          double ratio) {
   const Features& cur = *current.features;

@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/geometry/two_view.hpp"
+#include "aie/slam/log.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 
 namespace aie::slam {
@@ -315,11 +314,12 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
   const auto t2 = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(map.mutex);
   ba.apply(map);
-  if (std::getenv("AIE_SLAM_DEBUG")) {
+  if (log::enabled(log::Level::debug)) {
     const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    std::fprintf(stderr, "local BA kf %llu: %zu keyframes %zu points %zu observations, collect %.1f solve %.1f apply %.1f ms%s\n",
-                 (unsigned long long)kf.id, ba.keyframe_count(), ba.point_count(), ba.observation_count(), ms(t0, t1),
-                 ms(t1, t2), ms(t2, std::chrono::steady_clock::now()), complete ? "" : " (cut short)");
+    log::writef(log::Level::debug,
+                "local BA kf %llu: %zu keyframes %zu points %zu observations, collect %.1f solve %.1f apply %.1f ms%s",
+                static_cast<unsigned long long>(kf.id), ba.keyframe_count(), ba.point_count(), ba.observation_count(),
+                ms(t0, t1), ms(t1, t2), ms(t2, std::chrono::steady_clock::now()), complete ? "" : " (cut short)");
   }
 }
 

@@ -2,11 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <unordered_set>
 
 #include "aie/slam/feature/orb_matcher.hpp"
+#include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 
@@ -34,46 +32,23 @@ const char* to_string(InitFailure reason) {
 }
 
 Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times)
-    : config_(config), times_(times), atlas_(atlas), local_mapping_(local_mapping), initializer_(config) {
-  max_frames_between_keyframes_ = config.max_frames_between_keyframes > 0
-                                      ? config.max_frames_between_keyframes
-                                      : std::max(1, static_cast<int>(std::lround(fps > 0 ? fps : 30.0)));
+    : config_(config),
+      times_(times),
+      atlas_(atlas),
+      local_mapping_(local_mapping),
+      keyframe_policy_(config, fps),
+      poser_(config),
+      initializer_(config) {
   atlas_.create_map();
-  stats_.maps = 1;
 }
 
-std::vector<Tracking::FrameRecord> Tracking::records() const {
-  std::lock_guard<std::mutex> lock(records_mutex_);
-  return records_;
-}
-
-Stats Tracking::stats() const {
-  std::lock_guard<std::mutex> lock(records_mutex_);
-  return stats_;
-}
-
-void Tracking::count_failure(InitFailure reason) {
-  std::lock_guard<std::mutex> lock(records_mutex_);
-  ++stats_.init_failures[to_string(reason)];
-}
-
-void Tracking::add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref) {
-  FrameRecord r;
-  r.timestamp = frame.timestamp;
-  r.tracked = tracked && frame.reference_keyframe;
-  if (r.tracked) {
-    r.map = atlas_.active_map();
-    r.reference = frame.reference_keyframe;
-    r.T_c_ref = T_c_ref;
-  }
-  std::lock_guard<std::mutex> lock(records_mutex_);
-  records_.push_back(r);
+size_t Tracking::add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref) {
+  if (tracked && frame.reference_keyframe)
+    return recorder_.add_tracked(frame.timestamp, atlas_.active_map(), frame.reference_keyframe, T_c_ref);
+  return recorder_.add_untracked(frame.timestamp);
 }
 
 TrackResult Tracking::track(Frame frame) {
-  if (first_timestamp_ < 0) first_timestamp_ = frame.timestamp;
-  const double dt = last_timestamp_ >= 0 ? frame.timestamp - last_timestamp_ : 0.0;
-  last_timestamp_ = frame.timestamp;
   frame.map_points.assign(frame.size(), nullptr);
   frame.outlier.assign(frame.size(), false);
   TrackResult result;
@@ -116,13 +91,14 @@ TrackResult Tracking::track(Frame frame) {
       result.T_world_cam = frame.T_cw.inverse();
       result.inliers = inliers;
       const KeyframeDecision decision = decide_keyframe(frame, inliers);
-      if (decision == KeyframeDecision::InsertAfterMapping) {
+      if (decision.interrupt_local_ba) local_mapping_.interrupt_ba();
+      if (decision.action == KeyframeDecision::Action::InsertAfterMapping) {
         ScopedStep step(times_, kWaitForMappingStep);
         lock.unlock();
         local_mapping_.wait_until_idle();
         lock.lock();
       }
-      if (decision != KeyframeDecision::None) {
+      if (decision.action != KeyframeDecision::Action::None) {
         create_keyframe(frame);
         result.new_keyframe = true;
       }
@@ -133,7 +109,6 @@ TrackResult Tracking::track(Frame frame) {
       last_ref_pose_at_track_ = reference_keyframe_->T_cw;
       add_record(frame, true, frame.T_cw * last_ref_pose_at_track_.inverse());
       last_frame_ = frame;
-      last_frame_tracked_ = true;
       lock.unlock();
     } else {
       lock.unlock();
@@ -142,19 +117,7 @@ TrackResult Tracking::track(Frame frame) {
       start_new_map();
     }
   }
-  {
-    std::lock_guard<std::mutex> lock(records_mutex_);
-    ++stats_.frames;
-    if (result.state == TrackingState::Ok) {
-      ++stats_.frames_tracked;
-      if (before == TrackingState::Ok) stats_.tracking_duration_s += dt;
-    } else if (result.state == TrackingState::Lost) {
-      ++stats_.frames_lost;
-    } else {
-      ++stats_.frames_not_initialized;
-    }
-    stats_.maps = static_cast<int>(atlas_.maps().size());
-  }
+  recorder_.count_frame(frame.timestamp, before, result.state, static_cast<int>(atlas_.maps().size()));
   return result;
 }
 
@@ -163,9 +126,8 @@ void Tracking::start_new_map() {
   atlas_.create_map();
   state_ = TrackingState::NotInitialized;
   initializer_.reset();
-  waiting_.clear();
+  poser_.clear();
   has_velocity_ = false;
-  last_frame_tracked_ = false;
   reference_keyframe_.reset();
   local_keyframes_.clear();
   local_points_.clear();
@@ -176,9 +138,9 @@ TrackResult Tracking::initialize(Frame& frame) {
   TrackResult result;
   result.state = TrackingState::NotInitialized;
   if (static_cast<int>(frame.size()) < config_.init_min_features) {
-    count_failure(InitFailure::TooFewFeatures);
+    recorder_.count_init_failure(InitFailure::TooFewFeatures);
     initializer_.reset();
-    waiting_.clear();
+    poser_.clear();
     add_record(frame, false);
     return result;
   }
@@ -190,35 +152,30 @@ TrackResult Tracking::initialize(Frame& frame) {
   }
   const uint64_t seed = config_.seed + 7919 * init_attempts_++;
   MonocularInitializer::Attempt attempt = initializer_.try_initialize(frame, seed);
-  if (attempt.all_levels) {
-    std::lock_guard<std::mutex> lock(records_mutex_);
-    ++stats_.init_all_level_attempts;
-  }
-  if (std::getenv("AIE_SLAM_DEBUG"))
-    std::fprintf(stderr, "init frame %llu: %d matches%s, ok %d reason %s%s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)\n",
-                 (unsigned long long)frame.id, attempt.matches, attempt.all_levels ? " (all levels)" : "", attempt.ok, to_string(attempt.failure),
-                 attempt.geometry.other_model_refused ? " (the other model sided with a rival)" : "",
-                 attempt.geometry.used_homography, attempt.geometry.parallax_deg, attempt.geometry.score_h,
-                 attempt.geometry.score_f, attempt.third_view.support[0], attempt.third_view.support[1], attempt.third_view.share[0],
-                 attempt.third_view.share[1]);
+  if (attempt.all_levels) recorder_.count_all_level_attempt();
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug,
+                "init frame %llu: %d matches%s, ok %d reason %s%s H %d parallax %.2f SH %.0f SF %.0f third view %d / %d (%.2f / %.2f)",
+                static_cast<unsigned long long>(frame.id), attempt.matches, attempt.all_levels ? " (all levels)" : "",
+                attempt.ok, to_string(attempt.failure),
+                attempt.geometry.other_model_refused ? " (the other model sided with a rival)" : "",
+                attempt.geometry.used_homography, attempt.geometry.parallax_deg, attempt.geometry.score_h,
+                attempt.geometry.score_f, attempt.third_view.support[0], attempt.third_view.support[1],
+                attempt.third_view.share[0], attempt.third_view.share[1]);
   if (!attempt.ok) {
-    count_failure(attempt.failure);
+    recorder_.count_init_failure(attempt.failure);
     if (attempt.failure == InitFailure::TooFewMatches) {
       // The reference has drifted out of view: start again from this frame.
       replace_reference(frame);
     } else {
-      if (config_.pose_frames_before_init) {
-        std::lock_guard<std::mutex> lock(records_mutex_);
-        waiting_.push_back({records_.size(), frame, attempt.matches12});
-      }
-      add_record(frame, false);
+      poser_.add_matched(add_record(frame, false), frame, attempt.matches12);
     }
     return result;
   }
   if (!create_initial_map(frame, attempt)) {
-    count_failure(InitFailure::BundleAdjustment);
+    recorder_.count_init_failure(InitFailure::BundleAdjustment);
     initializer_.reset();
-    waiting_.clear();
+    poser_.clear();
     add_record(frame, false);
     return result;
   }
@@ -229,21 +186,10 @@ TrackResult Tracking::initialize(Frame& frame) {
   result.inliers = frame.matched_inliers();
   result.new_keyframe = true;
   result.initialized_now = true;
-  {
-    std::lock_guard<std::mutex> lock(records_mutex_);
-    if (stats_.init_time_s < 0) {
-      stats_.init_time_s = frame.timestamp - first_timestamp_;
-      stats_.init_min_parallax_deg = attempt.min_parallax_deg;
-    }
-    // The reference frame is now the map's first keyframe.
-    FrameRecord& r = records_[reference_record_index_];
-    r.tracked = true;
-    r.map = atlas_.active_map();
-    r.reference = local_keyframes_.front();
-    r.T_c_ref = Eigen::Isometry3d::Identity();
-    ++stats_.frames_tracked;
-    --stats_.frames_not_initialized;
-  }
+  recorder_.count_initialisation(frame.timestamp, attempt.min_parallax_deg);
+  // The reference frame is now the map's first keyframe.
+  recorder_.set_tracked(reference_record_index_, atlas_.active_map(), local_keyframes_.front(),
+                        Eigen::Isometry3d::Identity(), false);
   add_record(frame, true, Eigen::Isometry3d::Identity());  // the frame is the second keyframe
   return result;
 }
@@ -308,156 +254,21 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   local_points_.clear();
   for (const auto& [pid, mp] : map->points()) local_points_.push_back(mp);
   last_frame_ = frame;
-  last_frame_tracked_ = true;
   has_velocity_ = false;
-  pose_waiting_frames(ref, kf1, kf2, frame.timestamp);
+  for (const PreInitPoser::PosedFrame& posed : poser_.pose(ref, *kf1, *kf2, frame.timestamp))
+    recorder_.set_tracked(posed.record, map, kf1, posed.T_cw * kf1->T_cw.inverse(), true);
   lock.unlock();
   local_mapping_.insert(map, {kf1, kf2});
   return true;
 }
 
-namespace {
-
-constexpr int kMinProjectionMatches = 20;
-constexpr double kProjectionRadiusPx = 15.0;
-
-// The last frame's points projected with frame.T_cw and matched within 15 px
-// of where they land, or 30 px when that finds under kMinProjectionMatches
-// (ORB-SLAM's motion-model search). Returns the matches.
-int match_last_frame(Frame& frame, const Frame& last) {
-  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
-  int matches = search_by_projection(frame, last, kProjectionRadiusPx);
-  if (matches < kMinProjectionMatches) {
-    std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
-    matches = search_by_projection(frame, last, 2 * kProjectionRadiusPx);
-  }
-  return matches;
-}
-
-// Frames tracked backwards from the map's first keyframe reach this far back
-// in time at most: the frames kept for it cost memory (~0.3 MB each before
-// initialisation), and the view there has moved on.
-constexpr double kBackwardWindowS = 2.0;
-
-// The pose a of the way along the motion from `from` to `to` (0: from, 1:
-// to; outside [0, 1] extrapolated at the same rates).
-Eigen::Isometry3d pose_along(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to, double a) {
-  const Eigen::AngleAxisd delta(Eigen::Quaterniond(to.linear() * from.linear().transpose()).normalized());
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::AngleAxisd(a * delta.angle(), delta.axis()).toRotationMatrix() * from.linear();
-  T.translation() = (1 - a) * from.translation() + a * to.translation();
-  return T;
-}
-
-}  // namespace
-
 void Tracking::replace_reference(const Frame& frame) {
-  if (config_.pose_frames_before_init && initializer_.has_reference()) {
-    for (WaitingFrame& w : waiting_) w.matches12.clear();
-    waiting_.push_back({reference_record_index_, initializer_.reference(), {}});
-    std::sort(waiting_.begin(), waiting_.end(), [](const WaitingFrame& a, const WaitingFrame& b) { return a.record < b.record; });
-    const double oldest = frame.timestamp - kBackwardWindowS;
-    waiting_.erase(std::remove_if(waiting_.begin(), waiting_.end(),
-                                  [&](const WaitingFrame& w) { return w.frame.timestamp < oldest; }),
-                   waiting_.end());
-  } else {
-    waiting_.clear();
-  }
+  if (initializer_.has_reference())
+    poser_.replace_reference(reference_record_index_, initializer_.reference(), frame.timestamp);
+  else
+    poser_.clear();
   initializer_.set_reference(frame);
-  add_record(frame, false);
-  reference_record_index_ = records_.size() - 1;
-}
-
-void Tracking::pose_waiting_frames(const Frame& reference, const std::shared_ptr<KeyFrame>& first_keyframe,
-                                   const std::shared_ptr<KeyFrame>& second_keyframe, double second_time) {
-  const KeyFrame& first = *first_keyframe;
-  const KeyFrame& second = *second_keyframe;
-  std::vector<WaitingFrame> waiting = std::move(waiting_);
-  waiting_.clear();
-  const double first_time = reference.timestamp;
-  auto mark_posed = [&](const WaitingFrame& w) {
-    std::lock_guard<std::mutex> lock(records_mutex_);
-    FrameRecord& r = records_[w.record];
-    r.tracked = true;
-    r.map = atlas_.active_map();
-    r.reference = first_keyframe;
-    r.T_c_ref = w.frame.T_cw * first.T_cw.inverse();
-    ++stats_.frames_tracked;
-    --stats_.frames_not_initialized;
-    ++stats_.frames_posed_after_init;
-  };
-  // After the first keyframe: its matches to the frame.
-  for (WaitingFrame& w : waiting) {
-    if (w.matches12.empty()) continue;
-    Frame& f = w.frame;
-    f.map_points.assign(f.size(), nullptr);
-    f.outlier.assign(f.size(), false);
-    int matched = 0;
-    for (size_t i = 0; i < w.matches12.size() && i < first.map_points.size(); ++i) {
-      const int j = w.matches12[i];
-      const auto& mp = first.map_points[i];
-      if (j < 0 || static_cast<size_t>(j) >= f.size() || !mp || mp->bad) continue;
-      f.map_points[j] = mp;
-      ++matched;
-    }
-    if (matched < config_.min_tracked_inliers) continue;
-    // The motion over the initialiser's window (a second at most) is smooth:
-    // the pose at the frame's time between the two keyframes is a close start.
-    const double a = second_time > first_time ? (f.timestamp - first_time) / (second_time - first_time) : 0.5;
-    f.T_cw = pose_along(first.T_cw, second.T_cw, a);
-    if (optimize_pose(f) < config_.min_tracked_inliers) continue;
-    mark_posed(w);
-  }
-  // Before it (earlier first frames were replaced): tracked backwards, frame
-  // by frame, with the constant-velocity model and the projection search.
-  Frame origin = reference;
-  origin.T_cw = first.T_cw;
-  origin.map_points = first.map_points;
-  origin.outlier.assign(origin.size(), false);
-  Frame next = origin;
-  // The first step back repeats the two keyframes' mean motion.
-  Eigen::Isometry3d next_next = second.T_cw;
-  double next_next_time = second_time;
-  // Every frame from the earliest kept to the reference is in `waiting` (a
-  // frame with too few features empties it), so each step back is one frame.
-  for (auto it = waiting.rbegin(); it != waiting.rend(); ++it) {
-    if (!it->matches12.empty()) continue;
-    Frame& f = it->frame;
-    // The motion from next_next to next, repeated over this frame's time step.
-    const double step = next_next_time > next.timestamp ? (next.timestamp - f.timestamp) / (next_next_time - next.timestamp) : 1.0;
-    f.T_cw = pose_along(next.T_cw, next_next, -step);
-    f.outlier.assign(f.size(), false);
-    const int matches = match_last_frame(f, next);
-    if (matches < kMinProjectionMatches || optimize_pose(f) < config_.min_tracked_inliers) break;
-    // Each step keeps only what the last one matched; the first keyframe's
-    // points not matched yet are searched again from the refined pose.
-    discard_outliers(f);
-    std::unordered_set<const MapPoint*> matched;
-    for (const auto& mp : f.map_points)
-      if (mp) matched.insert(mp.get());
-    Frame rest = origin;
-    for (auto& mp : rest.map_points)
-      if (mp && matched.count(mp.get())) mp.reset();
-    const int more = search_by_projection(f, rest, kProjectionRadiusPx);
-    const int inliers = optimize_pose(f);
-    if (std::getenv("AIE_SLAM_DEBUG"))
-      std::fprintf(stderr, "backward frame %llu: %d + %d matches, %d inliers\n", (unsigned long long)f.id, matches, more, inliers);
-    if (inliers < config_.min_tracked_inliers) break;
-    mark_posed(*it);
-    discard_outliers(f);
-    next_next = next.T_cw;
-    next_next_time = next.timestamp;
-    next = f;
-  }
-}
-
-void Tracking::discard_outliers(Frame& frame) {
-  for (size_t i = 0; i < frame.size(); ++i) {
-    if (frame.outlier[i]) {
-      frame.map_points[i].reset();
-      frame.outlier[i] = false;
-    }
-  }
+  reference_record_index_ = add_record(frame, false);
 }
 
 bool Tracking::track_with_motion_model(Frame& frame) {
@@ -588,49 +399,20 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
   return inliers >= config_.min_tracked_inliers;
 }
 
-bool covered_view_needs_no_keyframe(const PointCoverage& coverage, int inliers, int reference_matches, double ratio) {
-  constexpr double kMinTrackedShare = 0.5;
-  return ratio > 0 && inliers >= kMinTrackedShare * reference_matches && coverage.exceeds(ratio);
-}
-
-Tracking::KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) const {
-  const std::shared_ptr<Map> map = atlas_.active_map();
-  const int min_observations = map->keyframes().size() <= 2 ? 2 : 3;
-  const int reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
-  const bool idle = config_.threaded ? local_mapping_.idle()
-                                     : frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.busy_frames_after_keyframe);
-  const bool waited_max = frame.id >= last_keyframe_frame_id_ + max_frames_between_keyframes_;
-  const bool few_tracked = inliers < config_.keyframe_tracked_ratio * reference_matches && inliers > 15;
-  if (std::getenv("AIE_SLAM_DEBUG"))
-    std::fprintf(stderr, "kfdec frame %llu inliers %d ref %d idle %d waited %d queued %zu\n", (unsigned long long)frame.id,
-                 inliers, reference_matches, idle, waited_max, local_mapping_.queued());
-  if (!few_tracked) return KeyframeDecision::None;
-  // On a revisit a keyframe that culling would remove at once costs a whole
-  // local mapping job and adds nothing. Only points that a keyframe older
-  // than the local BA window also sees count: on a first pass (a dense run of
-  // recent keyframes) the new keyframe also triangulates the ground coming
-  // into view, and skipping it cost accuracy.
-  const uint64_t window = static_cast<uint64_t>(config_.local_ba_window);
-  if (config_.keyframe_covered_ratio > 0 && !waited_max && last_keyframe_id_ > window &&
-      covered_view_needs_no_keyframe(point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr,
-                                                    kCoveringKeyframes, last_keyframe_id_ - window),
-                                     inliers, reference_matches, config_.keyframe_covered_ratio))
-    return KeyframeDecision::None;
-  // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
-  const bool can_insert = frame.id > last_keyframe_frame_id_ && idle;
-  if (!config_.threaded || idle) return waited_max || can_insert ? KeyframeDecision::Insert : KeyframeDecision::None;
-  // Local mapping is busy. Recorded data: soon wait for it, without cutting its
-  // BA short (BAs cut short, one after another, let the scale drift).
-  if (config_.wait_for_local_mapping)
-    return frame.id > last_keyframe_frame_id_ + static_cast<uint64_t>(config_.busy_frames_after_keyframe)
-               ? KeyframeDecision::InsertAfterMapping
-               : KeyframeDecision::None;
-  // A live camera (ORB-SLAM's monocular rule): once a keyframe is overdue, cut
-  // the local BA short so that local mapping takes one of the next frames.
-  if (!waited_max) return KeyframeDecision::None;
-  local_mapping_.interrupt_ba();
-  return local_mapping_.queued() < static_cast<size_t>(config_.busy_keyframe_queue) ? KeyframeDecision::Insert
-                                                                                    : KeyframeDecision::None;
+KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) const {
+  KeyframeFigures figures;
+  figures.frame_id = frame.id;
+  figures.inliers = inliers;
+  const int min_observations = KeyframePolicy::reference_min_observations(atlas_.active_map()->keyframes().size());
+  figures.reference_matches = reference_keyframe_ ? reference_keyframe_->tracked_points(min_observations) : 0;
+  figures.last_keyframe_frame_id = last_keyframe_frame_id_;
+  figures.last_keyframe_id = last_keyframe_id_;
+  if (config_.threaded) figures.mapping_idle = local_mapping_.idle();
+  figures.mapping_queued = local_mapping_.queued();
+  return keyframe_policy_.decide(figures, [&frame](uint64_t one_observer_before) {
+    return point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes,
+                          one_observer_before);
+  });
 }
 
 void Tracking::create_keyframe(Frame& frame) {

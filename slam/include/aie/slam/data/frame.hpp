@@ -58,4 +58,7 @@ struct Frame {
   int matched_inliers() const;
 };
 
+// Drops the matches that pose optimisation flagged as outliers and clears the flags.
+void discard_outliers(Frame& frame);
+
 }  // namespace aie::slam

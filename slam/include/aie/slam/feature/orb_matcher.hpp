@@ -31,6 +31,16 @@ int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eige
 // Projects the last frame's inlier points with current.T_cw and matches them.
 int search_by_projection(Frame& current, const Frame& last, double radius_px, bool check_orientation = true);
 
+// Tracking's projection search of the last frame: ORB-SLAM's motion-model
+// search window, and the least it must match.
+constexpr double kProjectionRadiusPx = 15.0;
+constexpr int kMinProjectionMatches = 20;
+
+// The last frame's points projected with frame.T_cw and matched within
+// kProjectionRadiusPx of where they land, or twice that when that finds under
+// kMinProjectionMatches. Clears frame's earlier matches. Returns the matches.
+int match_last_frame(Frame& frame, const Frame& last);
+
 // Projects local map points (not yet matched in `current`) into it. Points
 // predicted in view get visible++ by the caller. radius scaled by the level.
 int search_by_projection(Frame& current, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px,

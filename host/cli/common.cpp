@@ -9,8 +9,40 @@
 #include <boost/algorithm/string.hpp>
 
 #include "aie/host/json.hpp"
+#include "aie/slam/log.hpp"
 
 namespace aie::cli {
+
+bool take_log_level_option(int& argc, char** argv, std::string* error) {
+  const std::string option = "--log-level";
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg != option && arg.rfind(option + "=", 0) != 0) {
+      argv[kept++] = argv[i];
+      continue;
+    }
+    std::string value;
+    if (arg == option) {
+      if (i + 1 >= argc) {
+        *error = option + " wants a level: trace, debug, info, warn, error or off";
+        return false;
+      }
+      value = argv[++i];
+    } else {
+      value = arg.substr(option.size() + 1);
+    }
+    const auto level = aie::slam::log::parse_level(value);
+    if (!level) {
+      *error = option + " wants trace, debug, info, warn, error or off, not '" + value + "'";
+      return false;
+    }
+    aie::slam::log::set_level(*level);
+  }
+  argc = kept;
+  argv[argc] = nullptr;
+  return true;
+}
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;

@@ -27,6 +27,11 @@ bool parse_command_line(int argc, char** argv, const po::options_description& de
                         const po::positional_options_description* positional, po::variables_map& vm,
                         const std::string& usage, int* exit_code);
 
+// Takes the global --log-level LEVEL (or --log-level=LEVEL) out of argv,
+// wherever it stands, and sets the SLAM core's log level. False, with
+// *error, for a missing or unknown level.
+bool take_log_level_option(int& argc, char** argv, std::string* error);
+
 // "a,b,,c" -> {"a", "b", "c"}: a comma-separated option's items, empty ones dropped.
 std::vector<std::string> split_list(const std::string& s);
 

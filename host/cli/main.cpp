@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace aie::cli {
 std::map<std::string, Command>& commands() {
@@ -22,6 +23,11 @@ static void usage(std::ostream& os) {
 }
 
 int main(int argc, char** argv) {
+  std::string log_level_error;
+  if (!aie::cli::take_log_level_option(argc, argv, &log_level_error)) {
+    std::cerr << "aie: " << log_level_error << '\n';
+    return 2;
+  }
   if (argc < 2) {
     usage(std::cerr);
     return 2;

@@ -12,6 +12,12 @@ aie_add_test(test_slam_unit
           test_keyframe_policy.cpp test_pre_init_poser.cpp test_trajectory_recorder.cpp test_log.cpp
   LIBS aie_slam aie_slam_testing)
 
+# The SLAM log through `aie`: --log-level on a short simulated run.
+aie_add_test(test_slam_cli SOURCES test_slam_cli.cpp LIBS Boost::filesystem)
+if(TARGET aie)
+  add_dependencies(test_slam_cli aie)
+endif()
+
 aie_add_test(test_slam_e2e
   SOURCES test_system_e2e.cpp
   LIBS aie_slam aie_slam_testing

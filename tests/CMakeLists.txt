@@ -1,5 +1,7 @@
 # One folder per area; each adds its own GoogleTest executables.
 include(GoogleTest)
+# The tests read the JSON the tools write with a real parser (host/json only writes).
+find_package(nlohmann_json 3 REQUIRED)
 set(AIE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
   "Real images and trajectories used by some tests (skipped when absent)")
 
@@ -7,7 +9,8 @@ set(AIE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 function(aie_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main Threads::Threads
+    nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE
     AIE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AIE_BINARY_DIR="${PROJECT_BINARY_DIR}"

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <boost/filesystem.hpp>
+#include <nlohmann/json.hpp>
 
 namespace fs = boost::filesystem;
 
@@ -38,8 +39,10 @@ TEST(BenchmarkE2E, BothMissionsOnASharedSequenceBesideOrbSlam3) {
   EXPECT_NE(md.find("| II_normal | ORB-SLAM3 (stored) | — | 2.4 |"), std::string::npos) << md;
   // The adaptive mission's labels are scored against labels.txt (all normal here).
   EXPECT_NE(md.find("normal "), std::string::npos) << md;
-  const std::string json = slurp(out / "results.json");
-  EXPECT_NE(json.find("\"window_rms_median_mm\":"), std::string::npos);
+  const auto results = nlohmann::json::parse(slurp(out / "results.json"));
+  ASSERT_FALSE(results.value("cells", nlohmann::json::array()).empty()) << results;
+  for (const auto& cell : results["cells"])
+    for (const auto& run : cell.at("runs")) EXPECT_TRUE(run.contains("window_rms_median_mm")) << run;
   EXPECT_TRUE(fs::is_regular_file(out / "runs" / "II_normal__default__1" / "metrics.json"));
   // A name that is not there is refused with the folder named, and a non-zero exit.
   const std::string bad = std::string(AIE_BINARY_DIR) + "/bin/aie benchmark --sequences " + seqs.string() +

@@ -6,7 +6,10 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "aie/aquavisnet/model.hpp"
@@ -36,10 +39,13 @@ CliResult run(const std::string& args) {
   return r;
 }
 
-int count_of(const std::string& hay, const std::string& needle) {
-  int n = 0;
-  for (size_t pos = hay.find(needle); pos != std::string::npos; pos = hay.find(needle, pos + 1)) ++n;
-  return n;
+// One JSON document per non-empty line (throws, failing the test, on a line that is not JSON).
+std::vector<nlohmann::json> json_lines(const std::string& text) {
+  std::vector<nlohmann::json> records;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty()) records.push_back(nlohmann::json::parse(line));
+  return records;
 }
 
 }  // namespace
@@ -57,11 +63,22 @@ TEST(AquaVisNetCli, ClassifyWritesOneJsonRecordPerImageAndTheAccuracy) {
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(3), (dir / "m.onnx").string());
   const CliResult r = run("classify --input " + (dir / "set").string() + " --model " + (dir / "m.onnx").string() + " --json");
   EXPECT_EQ(r.code, 0) << r.out;
-  EXPECT_EQ(count_of(r.out, "\"path\":"), 8) << r.out;
-  EXPECT_EQ(count_of(r.out, "\"truth\":"), 8) << r.out;
-  EXPECT_EQ(count_of(r.out, "\"lowlight_turbid\":"), 8) << r.out;  // every record has all four probabilities
-  EXPECT_EQ(count_of(r.out, "\"accuracy\":"), 1) << r.out;
-  EXPECT_EQ(count_of(r.out, "\"confusion_rows_true_columns_predicted\":"), 1) << r.out;
+  int images = 0, summaries = 0;
+  for (const auto& record : json_lines(r.out)) {
+    if (record.contains("path")) {
+      ++images;
+      EXPECT_TRUE(record.contains("truth")) << record;
+      // Every record has all four probabilities.
+      for (const auto& l : aie::aquavisnet::labels())
+        EXPECT_TRUE(record.value("probabilities", nlohmann::json::object()).contains(l)) << l << " in " << record;
+    } else {
+      ++summaries;
+      EXPECT_TRUE(record.contains("accuracy")) << record;
+      EXPECT_TRUE(record.contains("confusion_rows_true_columns_predicted")) << record;
+    }
+  }
+  EXPECT_EQ(images, 8) << r.out;
+  EXPECT_EQ(summaries, 1) << r.out;
 
   EXPECT_EQ(run("classify --input " + (dir / "nothing_here").string()).code, 1);
   EXPECT_EQ(run("classify --input " + (dir / "set").string() + " --model " + (dir / "missing.onnx").string()).code, 1);

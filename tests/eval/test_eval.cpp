@@ -1,6 +1,7 @@
 #include "aie/eval/evaluate.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -160,8 +161,10 @@ TEST(Eval, ScaleDriftMeasuresAShrinkingEstimate) {
   few.poses.assign(gt.poses.begin(), gt.poses.begin() + 5);
   const EvalResult rf = evaluate(few, gt, {});
   EXPECT_TRUE(std::isnan(rf.scale_drift));
-  EXPECT_NE(to_json(rf).find("\"scale_drift\": null"), std::string::npos);
-  EXPECT_NE(to_json(r).find("\"scale_drift\": 0."), std::string::npos);
+  const auto unknown = nlohmann::json::parse(to_json(rf)), known = nlohmann::json::parse(to_json(r));
+  ASSERT_TRUE(unknown.contains("scale_drift")) << unknown;
+  EXPECT_TRUE(unknown["scale_drift"].is_null()) << unknown;
+  EXPECT_NEAR(known.value("scale_drift", -1.0), r.scale_drift, 1e-6) << known;
 }
 
 TEST(Eval, RelativeMotionErrorIgnoresFrameAndScaleButNotDirection) {

@@ -9,6 +9,7 @@
 
 #include <boost/filesystem.hpp>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "aie/metrics/metrics.hpp"
@@ -41,11 +42,11 @@ Output run(const std::string& args) {
   return out;
 }
 
-// The number after "key": in a flat JSON record.
+// The number under `key` in a JSON record; NaN when the line is not JSON or has no such number.
 double field(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return std::nan("");
-  return std::stod(json.substr(at + key.size() + 3));
+  const auto record = nlohmann::json::parse(json, nullptr, false);
+  if (!record.is_object() || !record.contains(key) || !record[key].is_number()) return std::nan("");
+  return record[key].get<double>();
 }
 
 class CliTest : public ::testing::Test {
@@ -77,7 +78,7 @@ TEST_F(CliTest, MetricsJsonHasOneRecordPerImageWithTheLibraryValues) {
   ASSERT_EQ(out.lines.size(), 2u);
   for (size_t i = 0; i < 2; ++i) {
     const std::string& rec = out.lines[i];
-    EXPECT_NE(rec.find("\"path\":\"" + paths_[i] + "\""), std::string::npos) << rec;
+    EXPECT_EQ(nlohmann::json::parse(rec).value("path", ""), paths_[i]) << rec;
     const auto q = aie::metrics::measure(images_[i]);
     EXPECT_NEAR(field(rec, "uiqm"), q.uiqm, 1e-6);
     EXPECT_NEAR(field(rec, "uicm"), q.uicm, 1e-6);

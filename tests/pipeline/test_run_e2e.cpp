@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <boost/filesystem.hpp>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "aie/camera/pinhole_camera.hpp"
@@ -19,6 +20,7 @@
 
 namespace fs = boost::filesystem;
 using aie::pipeline::RunOptions;
+using Json = nlohmann::json;
 
 namespace {
 
@@ -69,6 +71,14 @@ std::string slurp(const fs::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
+}
+
+// A run's metrics.json (throws, failing the test, when it is not JSON).
+Json metrics_of(const std::string& out_dir) { return Json::parse(slurp(fs::path(out_dir) / "metrics.json")); }
+
+// The two-view failures by reason, as metrics.json gives them.
+Json init_failures(const aie::pipeline::RunSummary& s) {
+  return Json::parse(s.metrics_json).value("init_failures", Json::object());
 }
 
 RunOptions options(const fs::path& dataset, const std::string& out, const std::string& mission = "baseline") {
@@ -123,12 +133,13 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   const auto traj = aie::eval::read_tum((out / "trajectory.txt").string());
   EXPECT_GE(static_cast<int>(traj.size()), s.frames_tracked);  // and the first keyframe of the initialisation
   EXPECT_LE(static_cast<int>(traj.size()), s.frames_tracked + 1);
-  const std::string metrics = slurp(out / "metrics.json");
-  for (const char* key : {"\"frames_total\":100", "\"frames_tracked\":", "\"init_time_s\":", "\"tracking_duration_s\":",
-                          "\"keyframes\":", "\"map_points\":", "\"maps\":1", "\"fps\":", "\"peak_rss_mb\":",
-                          "\"ate_rms\":", "\"ate_mean\":", "\"scale_drift\":", "\"init_rotation_error_deg\":",
-                          "\"init_direction_error_deg\":"})
-    EXPECT_NE(metrics.find(key), std::string::npos) << key << " in " << metrics;
+  const Json metrics = metrics_of(o.out_dir);
+  EXPECT_EQ(metrics.value("frames_total", -1), 100) << metrics;
+  EXPECT_EQ(metrics.value("maps", -1), 1) << metrics;
+  for (const char* key : {"frames_tracked", "init_time_s", "tracking_duration_s", "keyframes", "map_points", "fps",
+                          "peak_rss_mb", "ate_rms", "ate_mean", "scale_drift", "init_rotation_error_deg",
+                          "init_direction_error_deg"})
+    EXPECT_TRUE(metrics.contains(key) && metrics[key].is_number()) << key << " in " << metrics;
   // frames.csv: a header and one row per frame.
   std::ifstream csv((out / "frames.csv").string());
   std::string line;
@@ -210,9 +221,11 @@ TEST(RunE2E, TheCameraFilesOrbExtractorKeysApplyUnlessTheMissionSetsThem) {
   EXPECT_LE(last_frame_features(from_mission.out_dir), 800);
   EXPECT_GT(last_frame_features(from_mission.out_dir), 650);
   EXPECT_GT(last_frame_features(plain.out_dir), 850);
-  EXPECT_NE(a.metrics_json.find("\"orb\":{\"features\":600,\"levels\":6,"), std::string::npos) << a.metrics_json;
-  EXPECT_NE(b.metrics_json.find("\"orb\":{\"features\":800,\"levels\":6,"), std::string::npos) << b.metrics_json;
-  EXPECT_NE(c.metrics_json.find("\"orb\":{\"features\":1000,\"levels\":8,"), std::string::npos) << c.metrics_json;
+  for (const auto& [summary, features, levels] : {std::tuple{&a, 600, 6}, std::tuple{&b, 800, 6}, std::tuple{&c, 1000, 8}}) {
+    const Json orb = Json::parse(summary->metrics_json).at("orb");
+    EXPECT_EQ(orb.value("features", -1), features) << summary->metrics_json;
+    EXPECT_EQ(orb.value("levels", -1), levels) << summary->metrics_json;
+  }
 }
 
 // Camera.newWidth / newHeight: the SLAM tracks frames resized to that size
@@ -221,7 +234,7 @@ TEST(RunE2E, CameraNewWidthAndHeightResizeTheFramesForTheSlam) {
   auto o = options(normal_sequence(), "resized");
   o.camera = camera_with("resize_keys", "Camera.newWidth: 480\nCamera.newHeight: 360\n");
   const auto s = aie::pipeline::run(o);
-  EXPECT_NE(s.metrics_json.find("\"slam_image_size\":[480, 360]"), std::string::npos) << s.metrics_json;
+  EXPECT_EQ(Json::parse(s.metrics_json).value("slam_image_size", Json()), Json::array({480, 360})) << s.metrics_json;
   EXPECT_GE(s.frames_tracked, 85);
   ASSERT_TRUE(s.has_ate);
   EXPECT_LT(s.ate.ate.rms, 0.01 * s.distance_travelled_m) << "ATE RMS " << s.ate.ate.rms;
@@ -270,7 +283,7 @@ TEST(RunE2E, TheMissionsInitParallaxReachesTheInitialiser) {
   const auto strict_summary = aie::pipeline::run(strict);
   const auto plain_summary = aie::pipeline::run(plain);
   EXPECT_EQ(strict_summary.init_time_s, -1.0);
-  EXPECT_NE(strict_summary.metrics_json.find("\"low_parallax\""), std::string::npos) << strict_summary.metrics_json;
+  EXPECT_TRUE(init_failures(strict_summary).contains("low_parallax")) << strict_summary.metrics_json;
   EXPECT_GE(plain_summary.init_time_s, 0.0);
 }
 
@@ -294,11 +307,11 @@ TEST(RunE2E, TheEnhancedParallaxHoldsOnlyForEnhancedFrames) {
   const auto b = aie::pipeline::run(enhanced_plain);
   const auto c = aie::pipeline::run(raw_strict);
   EXPECT_EQ(a.init_time_s, -1.0);
-  EXPECT_NE(a.metrics_json.find("\"low_parallax\""), std::string::npos) << a.metrics_json;
+  EXPECT_TRUE(init_failures(a).contains("low_parallax")) << a.metrics_json;
   EXPECT_GE(b.init_time_s, 0.0);
-  EXPECT_NE(b.metrics_json.find("\"init_min_parallax_deg\":1.5,"), std::string::npos) << b.metrics_json;
+  EXPECT_EQ(Json::parse(b.metrics_json).value("init_min_parallax_deg", 0.0), 1.5) << b.metrics_json;
   EXPECT_GE(c.init_time_s, 0.0);
-  EXPECT_NE(c.metrics_json.find("\"init_min_parallax_deg\":1,"), std::string::npos) << c.metrics_json;
+  EXPECT_EQ(Json::parse(c.metrics_json).value("init_min_parallax_deg", 0.0), 1.0) << c.metrics_json;
 }
 
 // The run ends with a BA over the whole map unless the mission turns it off;
@@ -310,26 +323,27 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   off.max_frames = on.max_frames = 30;
   aie::pipeline::run(off);
   const auto on_summary = aie::pipeline::run(on);
-  const std::string off_metrics = slurp(fs::path(off.out_dir) / "metrics.json");
-  const std::string on_metrics = slurp(fs::path(on.out_dir) / "metrics.json");
-  // fps counts the frame loop; wall_s also holds the final BA after it.
-  const size_t wall_at = on_metrics.find("\"wall_s\":");
-  ASSERT_NE(wall_at, std::string::npos) << on_metrics;
-  const double wall_s = std::stod(on_metrics.substr(wall_at + 9));
-  EXPECT_GT(on_summary.fps * wall_s, on_summary.frames_total * 1.0001) << on_metrics;
-  EXPECT_NE(off_metrics.find("\"final_ba_iterations\":0"), std::string::npos) << off_metrics;
-  EXPECT_EQ(off_metrics.find("\"final_ba\""), std::string::npos) << off_metrics;
-  EXPECT_NE(on_metrics.find("\"final_ba_iterations\":20"), std::string::npos) << on_metrics;
-  EXPECT_NE(on_metrics.find("\"final_ba\""), std::string::npos) << on_metrics;
-  EXPECT_NE(on_metrics.find("\"final_ba_skipped_maps\":0"), std::string::npos) << on_metrics;
+  const Json off_metrics = metrics_of(off.out_dir);
+  const Json on_metrics = metrics_of(on.out_dir);
+  EXPECT_EQ(off_metrics.value("final_ba_iterations", -1), 0) << off_metrics;
+  EXPECT_FALSE(off_metrics.at("slam_step_ms").contains("final_ba")) << off_metrics;
+  EXPECT_EQ(on_metrics.value("final_ba_iterations", -1), 20) << on_metrics;
+  EXPECT_EQ(on_metrics.value("final_ba_skipped_maps", -1), 0) << on_metrics;
+  // The final BA has its own time, after the frame loop that fps counts, and
+  // wall_s holds both (nested clocks, whatever the machine's load).
+  ASSERT_TRUE(on_metrics.at("slam_step_ms").contains("final_ba")) << on_metrics;
+  const double final_ba_s = on_metrics["slam_step_ms"]["final_ba"].get<double>() / 1000;
+  const double loop_s = on_summary.frames_total / on_metrics.at("fps").get<double>();
+  EXPECT_GT(final_ba_s, 0.0) << on_metrics;
+  EXPECT_LE(loop_s + final_ba_s, on_metrics.at("wall_s").get<double>() * (1 + 1e-9)) << on_metrics;
   // A bound below the map's keyframes: skipped, and metrics.json says so.
   const std::string bounded = mission_with_slam("bounded_final_ba", "final_ba_max_keyframes: 3");
   auto skip = options(normal_sequence(), "final_ba_bounded", bounded);
   skip.max_frames = 30;
   const auto skip_summary = aie::pipeline::run(skip);
-  const std::string skip_metrics = slurp(fs::path(skip.out_dir) / "metrics.json");
+  const Json skip_metrics = metrics_of(skip.out_dir);
   ASSERT_GT(skip_summary.keyframes, 3) << skip_metrics;
-  EXPECT_NE(skip_metrics.find("\"final_ba_skipped_maps\":1"), std::string::npos) << skip_metrics;
+  EXPECT_EQ(skip_metrics.value("final_ba_skipped_maps", -1), 1) << skip_metrics;
 }
 
 // The seed-1 pool loop starts over the floor, a plane seen obliquely: two
@@ -360,9 +374,8 @@ TEST(RunE2E, TheFramesBeforeTheInitialisationArePosedOnceTheMapExists) {
   ASSERT_GE(on.init_time_s, 0.15) << on.metrics_json;  // else there is nothing to pose
   EXPECT_EQ(on.init_time_s, off.init_time_s);
   const int waited = static_cast<int>(std::lround(on.init_time_s * 20)) - 1;  // between reference and initialising frame
-  EXPECT_NE(on.metrics_json.find("\"frames_posed_after_init\":" + std::to_string(waited) + ","), std::string::npos)
-      << on.metrics_json;
-  EXPECT_NE(off.metrics_json.find("\"frames_posed_after_init\":0,"), std::string::npos) << off.metrics_json;
+  EXPECT_EQ(Json::parse(on.metrics_json).value("frames_posed_after_init", -1), waited) << on.metrics_json;
+  EXPECT_EQ(Json::parse(off.metrics_json).value("frames_posed_after_init", -1), 0) << off.metrics_json;
   EXPECT_EQ(on.frames_tracked, off.frames_tracked + waited);
   EXPECT_EQ(on.frames_tracked, 30);
 
@@ -426,9 +439,9 @@ TEST(RunE2E, TheDarkestWaterInitialisesFromTheCoarserLevels) {
   EXPECT_GE(a.init_time_s, 0.0) << a.metrics_json;
   EXPECT_LE(a.init_time_s, 0.5) << a.metrics_json;
   EXPECT_GE(a.frames_tracked, 25) << a.metrics_json;
-  EXPECT_EQ(a.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << a.metrics_json;
+  EXPECT_GT(Json::parse(a.metrics_json).value("init_all_level_attempts", 0), 0) << a.metrics_json;
   EXPECT_LT(b.init_time_s, 0.0) << b.metrics_json;
-  EXPECT_NE(b.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos) << b.metrics_json;
+  EXPECT_EQ(Json::parse(b.metrics_json).value("init_all_level_attempts", -1), 0) << b.metrics_json;
 }
 
 // Seed 5 of the darkest loop with 1500 features: for 12 frames the
@@ -460,7 +473,7 @@ TEST(RunE2E, NoisyCoarsePointsDoNotShrinkAMapStartedFromTheCoarseLevels) {
   const auto shrunk = aie::pipeline::run(
       options(dark, "coarse_start_off", default_chain_with_slam("f2000_p0", chain + " coarse_start_parallax_power: 0")));
   ASSERT_TRUE(held.has_ate && shrunk.has_ate) << held.metrics_json << shrunk.metrics_json;
-  EXPECT_EQ(held.metrics_json.find("\"init_all_level_attempts\":0"), std::string::npos);  // a coarse start
+  EXPECT_GT(Json::parse(held.metrics_json).value("init_all_level_attempts", 0), 0);  // a coarse start
   EXPECT_GT(held.ate.scale_drift, 0.8) << held.metrics_json;  // measured 0.92, 10.8 mm
   EXPECT_LT(held.ate.ate.rms, 0.02) << held.metrics_json;
   // The rule reaches the core: without it the map is built from other points.
@@ -515,13 +528,13 @@ TEST(RunE2E, TheMissionsLiveCameraSettingReachesTheTracker) {
   EXPECT_FALSE(live_summary.waits_for_local_mapping);
   EXPECT_EQ(live_summary.mapping_wait_s, 0.0);
   EXPECT_TRUE(recorded_summary.waits_for_local_mapping);
-  const std::string live_metrics = slurp(fs::path(live.out_dir) / "metrics.json");
-  const std::string recorded_metrics = slurp(fs::path(recorded.out_dir) / "metrics.json");
-  EXPECT_NE(live_metrics.find("\"waits_for_local_mapping\":false"), std::string::npos) << live_metrics;
-  EXPECT_EQ(live_metrics.find("\"track_wait_for_mapping\""), std::string::npos) << live_metrics;
-  EXPECT_NE(live_metrics.find("\"slam_step_ms\":{"), std::string::npos) << live_metrics;
-  EXPECT_NE(live_metrics.find("\"extract_orb\":"), std::string::npos) << live_metrics;
-  EXPECT_NE(recorded_metrics.find("\"waits_for_local_mapping\":true"), std::string::npos) << recorded_metrics;
+  const Json live_metrics = metrics_of(live.out_dir);
+  const Json recorded_metrics = metrics_of(recorded.out_dir);
+  EXPECT_EQ(live_metrics.value("waits_for_local_mapping", Json()), false) << live_metrics;
+  ASSERT_TRUE(live_metrics.contains("slam_step_ms") && live_metrics["slam_step_ms"].is_object()) << live_metrics;
+  EXPECT_FALSE(live_metrics["slam_step_ms"].contains("track_wait_for_mapping")) << live_metrics;
+  EXPECT_TRUE(live_metrics["slam_step_ms"].contains("extract_orb")) << live_metrics;
+  EXPECT_EQ(recorded_metrics.value("waits_for_local_mapping", Json()), true) << recorded_metrics;
 }
 
 TEST(RunE2E, DeterministicModeGivesTheSameTrajectoryTwice) {
@@ -545,9 +558,10 @@ TEST(RunE2E, RunsWithoutGroundTruthAndSkipsABadFrame) {
   EXPECT_FALSE(s.has_ate);
   EXPECT_EQ(s.frames_skipped, 1);
   EXPECT_EQ(s.frames_total, 70);
-  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
-  EXPECT_EQ(metrics.find("ate_rms"), std::string::npos);
-  EXPECT_NE(metrics.find("\"frames_skipped\":1"), std::string::npos);
+  const Json metrics = metrics_of(o.out_dir);
+  EXPECT_FALSE(metrics.contains("ate_rms")) << metrics;
+  EXPECT_FALSE(metrics.contains("ate_rms_percent_of_distance")) << metrics;
+  EXPECT_EQ(metrics.value("frames_skipped", -1), 1) << metrics;
 
   o.skip_bad_frames = false;
   o.out_dir = (work_dir() / "no_gt_strict").string();
@@ -568,9 +582,9 @@ TEST(RunE2E, ABrokenGroundTruthCostsTheAteNotTheOutputs) {
   EXPECT_FALSE(s.has_ate);
   EXPECT_TRUE(fs::exists(fs::path(o.out_dir) / "trajectory.txt"));
   EXPECT_TRUE(fs::exists(fs::path(o.out_dir) / "map.ply"));
-  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
-  EXPECT_NE(metrics.find("\"ate_error\":"), std::string::npos) << metrics;
-  EXPECT_NE(metrics.find("groundtruth.txt:2"), std::string::npos) << metrics;
+  const Json metrics = metrics_of(o.out_dir);
+  ASSERT_TRUE(metrics.contains("ate_error") && metrics["ate_error"].is_string()) << metrics;
+  EXPECT_NE(metrics["ate_error"].get<std::string>().find("groundtruth.txt:2"), std::string::npos) << metrics;
 }
 
 TEST(RunE2E, GroundTruthThatStartsLateGivesTheAteButSaysWhyTheStartIsNotJudged) {
@@ -589,10 +603,10 @@ TEST(RunE2E, GroundTruthThatStartsLateGivesTheAteButSaysWhyTheStartIsNotJudged) 
   ASSERT_LT(s.init_time_s, 0.5);
   EXPECT_TRUE(s.has_ate);
   EXPECT_FALSE(s.has_init_error);
-  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
-  EXPECT_NE(metrics.find("\"init_rotation_error_deg\":null"), std::string::npos) << metrics;
-  EXPECT_NE(metrics.find("\"init_error_reason\":\"relative_motion_error: the ground truth has no pose within"),
-            std::string::npos)
+  const Json metrics = metrics_of(o.out_dir);
+  ASSERT_TRUE(metrics.contains("init_rotation_error_deg")) << metrics;
+  EXPECT_TRUE(metrics["init_rotation_error_deg"].is_null()) << metrics;
+  EXPECT_EQ(metrics.value("init_error_reason", "").rfind("relative_motion_error: the ground truth has no pose within", 0), 0u)
       << metrics;
 }
 
@@ -613,9 +627,9 @@ TEST(RunE2E, ASequenceThatNeverInitialisesEndsWithAReport) {
   EXPECT_EQ(s.frames_total, 12);
   EXPECT_EQ(s.frames_tracked, 0);
   EXPECT_LT(s.init_time_s, 0);
-  const std::string metrics = slurp(fs::path(o.out_dir) / "metrics.json");
-  EXPECT_NE(metrics.find("\"initialized\":false"), std::string::npos) << metrics;
-  EXPECT_NE(metrics.find("\"init_failures\":{\"too_few_features\":"), std::string::npos) << metrics;
+  const Json metrics = metrics_of(o.out_dir);
+  EXPECT_EQ(metrics.value("initialized", Json()), false) << metrics;
+  EXPECT_TRUE(metrics.value("init_failures", Json::object()).contains("too_few_features")) << metrics;
   EXPECT_TRUE(aie::eval::read_tum((fs::path(o.out_dir) / "trajectory.txt").string()).empty());
 }
 

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <boost/filesystem.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -337,9 +338,9 @@ TEST(SimSequence, WritesATumFolderWithGroundTruthLabelsAndCamera) {
   EXPECT_NEAR(cam.fx, 615.370616 * 0.25, 1e-6);
   EXPECT_NEAR(cam.fps, 20.0, 1e-9);
   std::ifstream meta((dir / "meta.json").string());
-  const std::string json((std::istreambuf_iterator<char>(meta)), std::istreambuf_iterator<char>());
-  EXPECT_NE(json.find("\"seed\": 5"), std::string::npos);
-  EXPECT_NE(json.find("\"condition\": \"dynamic\""), std::string::npos);
+  const auto json = nlohmann::json::parse(meta);
+  EXPECT_EQ(json.value("seed", -1), 5) << json;
+  EXPECT_EQ(json.value("condition", ""), "dynamic") << json;
   EXPECT_NE(labels[0].find("rgb/000000.png normal"), std::string::npos);
 
   // Same seed, same output.
@@ -510,8 +511,8 @@ TEST(SimClassifierSet, AWideSetVariesTheCaptureButKeepsTheClasses) {
   o.wide_variation = true;
   simulate_classifier_set(o, 3);
   std::ifstream meta((wide / "meta.json").string());
-  const std::string m((std::istreambuf_iterator<char>(meta)), std::istreambuf_iterator<char>());
-  EXPECT_NE(m.find("\"wide_variation\": true"), std::string::npos) << m;
+  const auto m = nlohmann::json::parse(meta);
+  EXPECT_EQ(m.value("classifier_set", nlohmann::json::object()).value("wide_variation", nlohmann::json()), true) << m;
   double changed = 0, dark = 0, light = 0;
   for (int i = 0; i < 3; ++i) {
     char name[16];

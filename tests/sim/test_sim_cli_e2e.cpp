@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <boost/filesystem.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -38,8 +39,9 @@ TEST(SimCli, SimulateThenEvaluate) {
                 (dir / "groundtruth.txt").string() + " --json",
             &rc);
   ASSERT_EQ(rc, 0) << out;
-  EXPECT_NE(out.find("\"matched\": 30"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"coverage\": 1"), std::string::npos) << out;
+  const auto eval = nlohmann::json::parse(out);
+  EXPECT_EQ(eval.value("matched", -1), 30) << out;
+  EXPECT_EQ(eval.value("coverage", -1.0), 1.0) << out;
   // Usage errors are exit code 2 with a message.
   out = run(aie + " simulate --out " + dir.string() + " --condition foggy --quiet", &rc);
   EXPECT_EQ(rc, 2) << out;

@@ -2,6 +2,11 @@
 include(GoogleTest)
 # The tests read the JSON the tools write with a real parser (host/json only writes).
 find_package(nlohmann_json 3 REQUIRED)
+# Tests that drive a built plugin through its C ABI (common/plugin_abi.hpp),
+# loaded by the host's loader.
+add_library(aie_plugin_abi_testing INTERFACE)
+target_include_directories(aie_plugin_abi_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(aie_plugin_abi_testing INTERFACE aie_host_core)
 set(AIE_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
   "Real images and trajectories used by some tests (skipped when absent)")
 

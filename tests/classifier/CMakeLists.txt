@@ -6,7 +6,7 @@ aie_add_test(test_aquavisnet_model
 
 aie_add_test(test_aquavisnet_plugin
   SOURCES test_aquavisnet_plugin.cpp
-  LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS})
+  LIBS aie_aquavisnet_core aie_plugin_abi_testing Boost::filesystem opencv_imgcodecs)
 add_dependencies(test_aquavisnet_plugin aquavisnet)
 if(TARGET aie_sim)
   target_link_libraries(test_aquavisnet_plugin PRIVATE aie_sim)
@@ -16,21 +16,21 @@ endif()
 if(TARGET aie_aquavisnet_train)
   aie_add_test(test_aquavisnet_train
     SOURCES test_aquavisnet_train.cpp
-    LIBS aie_aquavisnet_train AIE::plugin_sdk Boost::filesystem opencv_dnn opencv_imgcodecs ${CMAKE_DL_LIBS})
+    LIBS aie_aquavisnet_train aie_plugin_abi_testing Boost::filesystem opencv_dnn opencv_imgcodecs)
   add_dependencies(test_aquavisnet_train aquavisnet)
 endif()
 
 if(TARGET benchmark::benchmark)
   add_executable(bench_aquavisnet bench_aquavisnet.cpp)
-  target_link_libraries(bench_aquavisnet PRIVATE aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem
-    benchmark::benchmark opencv_dnn ${CMAKE_DL_LIBS})
+  target_link_libraries(bench_aquavisnet PRIVATE aie_aquavisnet_core aie_plugin_abi_testing Boost::filesystem
+    benchmark::benchmark opencv_dnn)
   target_compile_definitions(bench_aquavisnet PRIVATE AIE_PLUGIN_DIR="${AIE_PLUGIN_OUTPUT_DIR}")
   add_dependencies(bench_aquavisnet aquavisnet)
 endif()
 
 aie_add_test(test_aquavisnet_real
   SOURCES test_aquavisnet_real.cpp
-  LIBS aie_aquavisnet_core AIE::plugin_sdk Boost::filesystem opencv_imgcodecs ${CMAKE_DL_LIBS}
+  LIBS aie_aquavisnet_core aie_plugin_abi_testing Boost::filesystem opencv_imgcodecs
   LABELS e2e)
 add_dependencies(test_aquavisnet_real aquavisnet)
 

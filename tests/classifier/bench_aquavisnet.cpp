@@ -9,7 +9,7 @@
 
 #include "aie/aquavisnet/model.hpp"
 #include "aie/aquavisnet/onnx_io.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 #include "test_images.hpp"
 
 namespace fs = std::filesystem;
@@ -129,8 +129,9 @@ BENCHMARK(BM_OpenCvForwardCvResize)->Unit(benchmark::kMillisecond);
 // Through the plugin ABI, every_n = N: the mean cost per frame.
 void BM_PluginClassify(benchmark::State& state) {
   cv::setNumThreads(1);
-  aie::test::AquaVisNetInstance inst(aie::test::params_with(
-      {aie::test::text("model", model_path()), aie::test::integer("every_n", state.range(0))}));
+  aie::test::AbiInstance inst(
+      aie::test::built_plugin("aquavisnet"),
+      aie::test::params_with({aie::test::text("model", model_path()), aie::test::integer("every_n", state.range(0))}));
   if (!inst.ok()) {
     state.SkipWithError(inst.created().error.c_str());
     return;

@@ -11,7 +11,7 @@
 #include "aie/aquavisnet/model.hpp"
 #include "aie/aquavisnet/onnx_io.hpp"
 #include "plugin.pb.h"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 #include "test_images.hpp"
 #ifdef AQV_HAVE_SIM
 #include "aie/sim/simulate.hpp"
@@ -21,6 +21,9 @@ namespace fs = std::filesystem;
 using namespace aie::test;
 
 namespace {
+
+// The built plugin, loaded by the host's loader.
+aie::host::PluginLibraryPtr aquavisnet() { return built_plugin("aquavisnet"); }
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("aie_classifier_plugin_" + name + "_" + std::to_string(::getpid()));
@@ -40,7 +43,7 @@ double sum_of(const aie::v1::ClassifierResult& r) {
 }  // namespace
 
 TEST(AquaVisNetPlugin, DescribesItselfAsTheAquavisnetClassifier) {
-  const aie_plugin& p = aquavisnet_plugin();
+  const aie_plugin& p = aquavisnet()->table();
   EXPECT_EQ(p.kind, AIE_KIND_CLASSIFIER);
   EXPECT_STREQ(p.name, "aquavisnet");
   aie_blob blob{};
@@ -55,8 +58,8 @@ TEST(AquaVisNetPlugin, DescribesItselfAsTheAquavisnetClassifier) {
 TEST(AquaVisNetPlugin, RunsAnExportedModelAndReturnsFourProbabilities) {
   const fs::path dir = temp_dir("run");
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(11), (dir / "m.onnx").string());
-  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string()), integer("window", 1),
-                                       number("hysteresis", 0.0)}));
+  AbiInstance inst(aquavisnet(), params_with({text("model", (dir / "m.onnx").string()), integer("window", 1),
+                                            number("hysteresis", 0.0)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   const auto r = inst.classify(synthetic_scene(2, {640, 480}));
   ASSERT_EQ(r.probabilities_size(), 4);
@@ -70,14 +73,14 @@ TEST(AquaVisNetPlugin, RunsAnExportedModelAndReturnsFourProbabilities) {
 TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
   const fs::path dir = temp_dir("refuse");
   {
-    AquaVisNetInstance missing(params_with({text("model", (dir / "none.onnx").string())}));
+    AbiInstance missing(aquavisnet(), params_with({text("model", (dir / "none.onnx").string())}));
     EXPECT_FALSE(missing.ok());
     EXPECT_EQ(missing.created().status, AIE_ERR_OUT_OF_RANGE);
     EXPECT_NE(missing.created().error.find("none.onnx"), std::string::npos) << missing.created().error;
   }
   {
     std::ofstream(dir / "junk.onnx") << "not a model";
-    AquaVisNetInstance junk(params_with({text("model", (dir / "junk.onnx").string())}));
+    AbiInstance junk(aquavisnet(), params_with({text("model", (dir / "junk.onnx").string())}));
     EXPECT_FALSE(junk.ok());
     EXPECT_NE(junk.created().error.find("not a readable ONNX model"), std::string::npos) << junk.created().error;
   }
@@ -85,7 +88,7 @@ TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
     // Truncated: the first half of a real export.
     const std::string bytes = aie::aquavisnet::onnx_model_bytes(aie::aquavisnet::random_weights(2));
     std::ofstream(dir / "cut.onnx", std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
-    AquaVisNetInstance cut(params_with({text("model", (dir / "cut.onnx").string())}));
+    AbiInstance cut(aquavisnet(), params_with({text("model", (dir / "cut.onnx").string())}));
     EXPECT_FALSE(cut.ok());
     EXPECT_FALSE(cut.created().error.empty());
   }
@@ -93,12 +96,12 @@ TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
     // A valid ONNX graph that is not AquaVisNet: wrong input and output.
     const std::string probe = aie::aquavisnet::maxpool_probe_bytes(61, false);
     std::ofstream(dir / "pool.onnx", std::ios::binary).write(probe.data(), static_cast<std::streamsize>(probe.size()));
-    AquaVisNetInstance pool(params_with({text("model", (dir / "pool.onnx").string())}));
+    AbiInstance pool(aquavisnet(), params_with({text("model", (dir / "pool.onnx").string())}));
     EXPECT_FALSE(pool.ok());
     EXPECT_NE(pool.created().error.find("pool.onnx"), std::string::npos) << pool.created().error;
   }
   {
-    AquaVisNetInstance bad_n(params_with({text("model", (dir / "none.onnx").string()), integer("every_n", 0)}));
+    AbiInstance bad_n(aquavisnet(), params_with({text("model", (dir / "none.onnx").string()), integer("every_n", 0)}));
     EXPECT_EQ(bad_n.created().status, AIE_ERR_OUT_OF_RANGE);
     EXPECT_NE(bad_n.created().error.find("every_n"), std::string::npos) << bad_n.created().error;
   }
@@ -108,7 +111,7 @@ TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
 TEST(AquaVisNetPlugin, EveryNthFrameRunsTheNetworkAndHoldsTheLabelBetween) {
   const fs::path dir = temp_dir("every_n");
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(5), (dir / "m.onnx").string());
-  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string()), integer("every_n", 3)}));
+  AbiInstance inst(aquavisnet(), params_with({text("model", (dir / "m.onnx").string()), integer("every_n", 3)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   std::vector<bool> fresh;
   for (int i = 0; i < 7; ++i) fresh.push_back(inst.classify(synthetic_scene(static_cast<uint64_t>(i))).fresh());
@@ -119,7 +122,7 @@ TEST(AquaVisNetPlugin, EveryNthFrameRunsTheNetworkAndHoldsTheLabelBetween) {
 TEST(AquaVisNetPlugin, RefusesImagesThatAreNotBgr) {
   const fs::path dir = temp_dir("gray");
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(5), (dir / "m.onnx").string());
-  AquaVisNetInstance inst(params_with({text("model", (dir / "m.onnx").string())}));
+  AbiInstance inst(aquavisnet(), params_with({text("model", (dir / "m.onnx").string())}));
   ASSERT_TRUE(inst.ok());
   EXPECT_THROW(inst.classify(cv::Mat(48, 64, CV_8UC1, cv::Scalar(3))), std::runtime_error);
   fs::remove_all(dir);
@@ -129,7 +132,7 @@ TEST(AquaVisNetPlugin, RefusesImagesThatAreNotBgr) {
 // known class rendered with another seed than the training set's (seed 1).
 TEST(AquaVisNetShippedModel, IsFoundNextToThePluginAndLabelsKnownImages) {
   ASSERT_TRUE(fs::exists(kShipped)) << kShipped << " missing: the build copies plugins/aquavisnet/models/aquavisnet.onnx";
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
+  AbiInstance inst(aquavisnet(), params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
 #ifndef AQV_HAVE_SIM
   GTEST_SKIP() << "the simulator (aie_sim) is not built";

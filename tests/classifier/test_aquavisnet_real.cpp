@@ -15,13 +15,16 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "aie/aquavisnet/model.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 #include "test_images.hpp"
 
 namespace fs = std::filesystem;
 using namespace aie::test;
 
 namespace {
+
+// The built plugin, loaded by the host's loader.
+aie::host::PluginLibraryPtr aquavisnet() { return built_plugin("aquavisnet"); }
 
 const fs::path kUnderwater = fs::path(AIE_SHARED_DATA_DIR) / "underwater";
 
@@ -49,7 +52,7 @@ TEST(AquaVisNetReal, DegradedRealImagesAccuracy) {
   fs::remove_all(out);
   for (const auto& l : aie::aquavisnet::labels()) fs::create_directories(out / l);
 
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
+  AbiInstance inst(aquavisnet(), params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   aie::aquavisnet::Confusion confusion;
   for (size_t i = 0; i < bases.size(); ++i) {
@@ -83,7 +86,7 @@ TEST(AquaVisNetReal, DegradedRealImagesAccuracy) {
 TEST(AquaVisNetReal, OceanDarkFramesAreLowLight) {
   const fs::path dir = kUnderwater / "OceanDark2" / "images";
   if (!fs::is_directory(dir)) GTEST_SKIP() << "shared data not found at " << dir << " (AIE_SHARED_DATA_DIR)";
-  AquaVisNetInstance inst(params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
+  AbiInstance inst(aquavisnet(), params_with({integer("window", 1), number("hysteresis", 0.0), integer("every_n", 1)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   int dark = 0, total = 0;
   std::array<int, 4> counts{};

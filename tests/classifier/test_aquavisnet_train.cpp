@@ -10,7 +10,7 @@
 
 #include "aie/aquavisnet/onnx_io.hpp"
 #include "aie/aquavisnet/train.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 #include "test_images.hpp"
 
 namespace fs = std::filesystem;
@@ -64,7 +64,8 @@ TEST(AquaVisNetTraining, OneEpochLowersTheLossAndExportsWhatThePluginRuns) {
   }
 
   // ... and so does the plugin, loaded as a host would.
-  aie::test::AquaVisNetInstance inst(aie::test::params_with({aie::test::text("model", o.out_model)}));
+  aie::test::AbiInstance inst(aie::test::built_plugin("aquavisnet"),
+                              aie::test::params_with({aie::test::text("model", o.out_model)}));
   ASSERT_TRUE(inst.ok()) << inst.created().error;
   EXPECT_EQ(inst.classify(cv::imread(r.split.val[0].path)).probabilities_size(), 4);
 

@@ -6,19 +6,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include "aie/metrics/metrics.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 #include "sub_clahe.hpp"
 
-using aie::test::Instance;
-using aie::test::LoadedPlugin;
+using aie::test::AbiInstance;
 using aie::test::params;
 
 namespace {
 
-LoadedPlugin& plugin() {
-  static LoadedPlugin p(aie::test::plugin_path("clahe_sub"));
-  return p;
-}
+aie::host::PluginLibraryPtr plugin() { return aie::test::built_plugin("clahe_sub"); }
 
 // A textured scene (smooth shapes plus fine noise), deterministic.
 cv::Mat scene(int w, int h, uint64_t seed) {
@@ -54,7 +50,7 @@ int percentile_spread(const cv::Mat& channel) {
 }  // namespace
 
 TEST(ClaheSub, DescribesItsParametersWithRanges) {
-  const auto d = plugin().descriptor();
+  const auto d = plugin()->descriptor();
   EXPECT_EQ(d.name(), "clahe_sub");
   std::map<std::string, std::pair<double, double>> ranges;
   for (const auto& p : d.params()) ranges[p.name()] = {p.min(), p.max()};
@@ -68,16 +64,16 @@ TEST(ClaheSub, DescribesItsParametersWithRanges) {
 
 TEST(ClaheSub, RefusesOutOfRangeAndUnknownParametersAtCreate) {
   std::string err;
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"beta_g", 1.5}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"beta_g", 1.5}}), &err), AIE_ERR_OUT_OF_RANGE);
   EXPECT_NE(err.find("beta_g"), std::string::npos) << err;
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"grid_cols", 4}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"grid_rows", 17}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"beta_r", -0.1}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"gamma", 1}}), &err), AIE_ERR_INVALID_ARGUMENT);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"grid_cols", 8.5}}), &err), AIE_ERR_INVALID_ARGUMENT);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"beta_b", 0.3}, {"grid_cols", 12}}), &err), AIE_OK) << err;
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"grid_cols", 4}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"grid_rows", 17}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"beta_r", -0.1}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"gamma", 1}}), &err), AIE_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"grid_cols", 8.5}}), &err), AIE_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"beta_b", 0.3}, {"grid_cols", 12}}), &err), AIE_OK) << err;
   // Per-call overrides are validated the same way.
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   const auto r = inst.enhance(scene(64, 64, 1), params({{"beta_b", 2.0}}));
   EXPECT_EQ(r.status, AIE_ERR_OUT_OF_RANGE);
   EXPECT_NE(r.error.find("beta_b"), std::string::npos) << r.error;
@@ -96,7 +92,7 @@ TEST(ClaheSub, WidensEveryChannelOfADarkLowContrastImageAndRaisesUiqm) {
   // Dark, low contrast: values squeezed into about [6, 45], channels unequal.
   cv::Mat dark;
   scene(320, 240, 5).convertTo(dark, -1, 0.15, 6);
-  Instance inst(plugin(), params({{"beta_b", 0.02}, {"beta_g", 0.02}, {"beta_r", 0.02}}));
+  AbiInstance inst(plugin(), params({{"beta_b", 0.02}, {"beta_g", 0.02}, {"beta_r", 0.02}}));
   const auto r = inst.enhance(dark);
   ASSERT_EQ(r.status, AIE_OK) << r.error;
   cv::Mat before[3], after[3];
@@ -129,7 +125,7 @@ TEST(ClaheSub, MappingIsContinuousAcrossTileBorders) {
     }
   const int stripe = 100;
   img.row(stripe).setTo(cv::Scalar(128, 128, 128));
-  Instance inst(plugin(), params({{"beta_b", 0.05}, {"beta_g", 0.05}, {"beta_r", 0.05}}));
+  AbiInstance inst(plugin(), params({{"beta_b", 0.05}, {"beta_g", 0.05}, {"beta_r", 0.05}}));
   const auto r = inst.enhance(img);
   ASSERT_EQ(r.status, AIE_OK) << r.error;
   int max_step = 0, lo = 255, hi = 0;
@@ -183,7 +179,7 @@ TEST(ClaheSub, AgreesWithOpenCvClaheOnOneChannelWithMatchedSettings) {
     for (double beta : {1.0, 1.0 / 255, 0.01, 0.05}) {
       auto ps = params({{"beta_b", beta}, {"beta_g", beta}, {"beta_r", beta}});
       aie::test::with_flag(ps, "iterate", iterate);
-      Instance inst(plugin(), ps);
+      AbiInstance inst(plugin(), ps);
       const auto r = inst.enhance(gray_bgr);
       ASSERT_EQ(r.status, AIE_OK) << r.error;
       cv::Mat ours;
@@ -208,7 +204,7 @@ TEST(ClaheSub, AgreesWithOpenCvClaheOnOneChannelWithMatchedSettings) {
 }
 
 TEST(ClaheSub, RefusesImagesItCannotTakeWithAClearError) {
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   const auto check = [&](const cv::Mat& img, const std::string& expect) {
     const auto r = inst.enhance(img);
     EXPECT_EQ(r.status, AIE_ERR_UNSUPPORTED_IMAGE) << expect;
@@ -223,7 +219,7 @@ TEST(ClaheSub, RefusesImagesItCannotTakeWithAClearError) {
 }
 
 TEST(ClaheSub, HandlesOddSizesAndFlatFrames) {
-  Instance inst(plugin(), params({{"grid_cols", 12}, {"grid_rows", 9}}));
+  AbiInstance inst(plugin(), params({{"grid_cols", 12}, {"grid_rows", 9}}));
   const auto odd = inst.enhance(scene(101, 77, 4));  // not divisible by the grid
   ASSERT_EQ(odd.status, AIE_OK) << odd.error;
   EXPECT_EQ(odd.image.size(), cv::Size(101, 77));
@@ -241,7 +237,7 @@ TEST(ClaheSub, HandlesOddSizesAndFlatFrames) {
 }
 
 TEST(ClaheSub, IsDeterministic) {
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   const cv::Mat img = scene(200, 150, 8);
   const auto a = inst.enhance(img), b = inst.enhance(img);
   ASSERT_EQ(a.status, AIE_OK);

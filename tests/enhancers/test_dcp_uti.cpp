@@ -6,18 +6,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "aie/metrics/metrics.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_abi.hpp"
 
-using aie::test::Instance;
-using aie::test::LoadedPlugin;
+using aie::test::AbiInstance;
 using aie::test::params;
 
 namespace {
 
-LoadedPlugin& plugin() {
-  static LoadedPlugin p(aie::test::plugin_path("dcp_uti"));
-  return p;
-}
+aie::host::PluginLibraryPtr plugin() { return aie::test::built_plugin("dcp_uti"); }
 
 const cv::Vec3d kWater(190, 160, 70);  // B, G, R: blue-green water light
 constexpr int kStripWidth = 40;        // open water on the left of the 320-px scene
@@ -80,7 +76,7 @@ Synthetic synthetic(bool with_white_object) {
 }  // namespace
 
 TEST(DcpUti, DescribesItsParametersWithRanges) {
-  const auto d = plugin().descriptor();
+  const auto d = plugin()->descriptor();
   EXPECT_EQ(d.name(), "dcp_uti");
   std::map<std::string, aie::v1::ParamSpec> specs;
   for (const auto& p : d.params()) specs[p.name()] = p;
@@ -93,20 +89,20 @@ TEST(DcpUti, DescribesItsParametersWithRanges) {
 
 TEST(DcpUti, RefusesOutOfRangeParametersAtCreate) {
   std::string err;
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"omega", 1.2}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"omega", 1.2}}), &err), AIE_ERR_OUT_OF_RANGE);
   EXPECT_NE(err.find("omega"), std::string::npos) << err;
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"t0", 0.0}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"patch_size", 1}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"clarity", -1}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"refine_eps", 0}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"refine_radius", 500}}), &err), AIE_ERR_OUT_OF_RANGE);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"haze", 1}}), &err), AIE_ERR_INVALID_ARGUMENT);
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"omega", 0.8}, {"clarity", 1.0}}), &err), AIE_OK) << err;
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"t0", 0.0}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"patch_size", 1}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"clarity", -1}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"refine_eps", 0}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"refine_radius", 500}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"haze", 1}}), &err), AIE_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"omega", 0.8}, {"clarity", 1.0}}), &err), AIE_OK) << err;
 }
 
 TEST(DcpUti, RecoversBackgroundLightAndRaisesPsnr) {
   const Synthetic s = synthetic(false);
-  Instance inst(plugin(), params({{"clarity", 0.0}}));  // pure restoration, no detail gain
+  AbiInstance inst(plugin(), params({{"clarity", 0.0}}));  // pure restoration, no detail gain
   const auto r = inst.enhance(s.hazy);
   ASSERT_EQ(r.status, AIE_OK) << r.error;
   EXPECT_NEAR(r.metrics.at("background_b"), kWater[0], 8.0);
@@ -124,7 +120,7 @@ TEST(DcpUti, RecoversBackgroundLightAndRaisesPsnr) {
   EXPECT_GT(r.metrics.at("mean_transmission"), 0.1);
   EXPECT_LT(r.metrics.at("mean_transmission"), 1.0);
   // With the default clarity gain the image is still much closer than the hazy one.
-  Instance defaults(plugin());
+  AbiInstance defaults(plugin());
   const auto d = defaults.enhance(s.hazy);
   ASSERT_EQ(d.status, AIE_OK) << d.error;
   EXPECT_GT(cv::PSNR(d.image(scene_part), s.clear(scene_part)), before + 8.0);
@@ -148,8 +144,8 @@ TEST(DcpUti, PreSmoothingKeepsSensorNoiseFromBeingAmplifiedByTheRecovery) {
   noisy += noise;
   noisy.convertTo(noisy, CV_8UC3);
   const cv::Rect scene_part(kStripWidth, 0, s.clear.cols - kStripWidth, s.clear.rows);
-  Instance raw(plugin(), params({{"clarity", 0.0}}));
-  Instance smoothed(plugin(), params({{"clarity", 0.0}, {"denoise_sigma", 1.5}}));
+  AbiInstance raw(plugin(), params({{"clarity", 0.0}}));
+  AbiInstance smoothed(plugin(), params({{"clarity", 0.0}, {"denoise_sigma", 1.5}}));
   const auto a = raw.enhance(noisy);
   const auto b = smoothed.enhance(noisy);
   ASSERT_EQ(a.status, AIE_OK) << a.error;
@@ -161,13 +157,13 @@ TEST(DcpUti, PreSmoothingKeepsSensorNoiseFromBeingAmplifiedByTheRecovery) {
   EXPECT_GT(psnr_smoothed, psnr_raw + 2.0);
   EXPECT_NEAR(b.metrics.at("background_g"), kWater[1], 8.0);
   std::string err;
-  EXPECT_EQ(Instance::try_create(plugin(), params({{"denoise_sigma", 3.5}}), &err), AIE_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(AbiInstance::try_create(plugin(), params({{"denoise_sigma", 3.5}}), &err), AIE_ERR_OUT_OF_RANGE);
   EXPECT_NE(err.find("denoise_sigma"), std::string::npos) << err;
 }
 
 TEST(DcpUti, ChromaticCheckDoesNotTakeAWhiteObjectForTheWater) {
   const Synthetic s = synthetic(true);
-  Instance checked(plugin(), params({{"clarity", 0.0}}));
+  AbiInstance checked(plugin(), params({{"clarity", 0.0}}));
   const auto r = checked.enhance(s.hazy);
   ASSERT_EQ(r.status, AIE_OK) << r.error;
   EXPECT_NEAR(r.metrics.at("background_b"), kWater[0], 10.0);
@@ -177,7 +173,7 @@ TEST(DcpUti, ChromaticCheckDoesNotTakeAWhiteObjectForTheWater) {
   // Plain He et al. selection takes the white object.
   auto plain_params = params({{"clarity", 0.0}});
   aie::test::with_flag(plain_params, "chromatic_check", false);
-  Instance plain(plugin(), plain_params);
+  AbiInstance plain(plugin(), plain_params);
   const auto p = plain.enhance(s.hazy);
   ASSERT_EQ(p.status, AIE_OK) << p.error;
   EXPECT_GT(p.metrics.at("background_r"), 200.0) << "the unchecked rule should pick the white object";
@@ -188,7 +184,7 @@ TEST(DcpUti, ChromaticCheckDoesNotTakeAWhiteObjectForTheWater) {
 
 TEST(DcpUti, PerCallOverridesChangeTheResult) {
   const Synthetic s = synthetic(false);
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   const auto strong = inst.enhance(s.hazy, params({{"omega", 0.95}}));
   const auto weak = inst.enhance(s.hazy, params({{"omega", 0.6}}));
   ASSERT_EQ(strong.status, AIE_OK);
@@ -198,7 +194,7 @@ TEST(DcpUti, PerCallOverridesChangeTheResult) {
 }
 
 TEST(DcpUti, RefusesImagesItCannotTakeWithAClearError) {
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   const auto check = [&](const cv::Mat& img, const std::string& expect) {
     const auto r = inst.enhance(img);
     EXPECT_EQ(r.status, AIE_ERR_UNSUPPORTED_IMAGE) << expect;
@@ -212,7 +208,7 @@ TEST(DcpUti, RefusesImagesItCannotTakeWithAClearError) {
 }
 
 TEST(DcpUti, HandlesOddSizesAndFlatFramesWithoutNaN) {
-  Instance inst(plugin());
+  AbiInstance inst(plugin());
   for (const cv::Mat& img : {clear_scene(101, 77), cv::Mat(60, 80, CV_8UC3, cv::Scalar::all(0)),
                              cv::Mat(60, 80, CV_8UC3, cv::Scalar::all(255)),
                              cv::Mat(9, 13, CV_8UC3, cv::Scalar(200, 150, 40))}) {

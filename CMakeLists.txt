@@ -29,6 +29,11 @@ if(AIE_SANITIZE)
 endif()
 
 add_compile_options(-Wall -Wextra)
+# Clang checks the locking rules written as annotations (slam/include/aie/slam/
+# thread_annotations.hpp); scripts/thread-safety makes a breach an error.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-Wthread-safety)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

@@ -150,7 +150,7 @@ void System::shutdown() {
     for (const auto& map : impl_->atlas.maps()) {
       BundleAdjuster ba;
       {
-        std::lock_guard<std::mutex> lock(map->mutex);
+        MapLock lock(map->mutex);
         if (map->keyframes().size() < 3) continue;
         if (map->keyframes().size() > static_cast<size_t>(impl_->config.final_ba_max_keyframes)) {
           ++impl_->final_ba_skipped_maps;
@@ -159,7 +159,7 @@ void System::shutdown() {
         ba.collect_global(*map);
       }
       ba.solve(5, impl_->config.final_ba_iterations);
-      std::lock_guard<std::mutex> lock(map->mutex);
+      MapLock lock(map->mutex);
       ba.apply(*map);
     }
   }
@@ -169,7 +169,7 @@ std::vector<StampedPose> System::trajectory() const {
   std::vector<StampedPose> out;
   for (const auto& r : impl_->tracking.records()) {
     if (!r.tracked || !r.map || !r.reference) continue;
-    std::lock_guard<std::mutex> lock(r.map->mutex);
+    MapLock lock(r.map->mutex);
     const Eigen::Isometry3d T_cw = r.T_c_ref * r.reference->pose_cw();
     out.push_back({r.timestamp, T_cw.inverse(), r.map->id});
   }
@@ -179,7 +179,7 @@ std::vector<StampedPose> System::trajectory() const {
 std::vector<StampedPose> System::keyframe_trajectory() const {
   std::vector<StampedPose> out;
   for (const auto& map : impl_->atlas.maps()) {
-    std::lock_guard<std::mutex> lock(map->mutex);
+    MapLock lock(map->mutex);
     for (const auto& [kid, kf] : map->keyframes())
       if (!kf->bad) out.push_back({kf->timestamp, kf->T_cw.inverse(), map->id});
   }
@@ -190,7 +190,7 @@ std::vector<StampedPose> System::keyframe_trajectory() const {
 std::vector<Eigen::Vector3d> System::map_points() const {
   std::vector<Eigen::Vector3d> out;
   for (const auto& map : impl_->atlas.maps()) {
-    std::lock_guard<std::mutex> lock(map->mutex);
+    MapLock lock(map->mutex);
     for (const auto& [pid, mp] : map->points())
       if (!mp->bad) out.push_back(mp->position);
   }
@@ -201,7 +201,7 @@ Stats System::stats() const {
   Stats st = impl_->tracking.stats();
   st.keyframes = st.map_points = st.keyframes_culled = st.map_points_culled = 0;
   for (const auto& map : impl_->atlas.maps()) {
-    std::lock_guard<std::mutex> lock(map->mutex);
+    MapLock lock(map->mutex);
     st.keyframes += static_cast<int>(map->keyframes().size());
     st.map_points += static_cast<int>(map->points().size());
     st.keyframes_culled += map->keyframes_culled;

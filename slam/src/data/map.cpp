@@ -2,6 +2,8 @@
 
 namespace aie::slam {
 
+MapDataRole map_data;
+
 void Map::add_keyframe(const std::shared_ptr<KeyFrame>& keyframe) {
   if (keyframes_.empty()) origin_keyframe_id = keyframe->id;
   keyframes_[keyframe->id] = keyframe;

@@ -142,7 +142,7 @@ void LocalMapping::process(const Job& job) {
   Map& map = *job.map;
   KeyFrame& kf = *job.keyframe;
   {
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (kf.bad) return;
     if (recent_map_ != job.map) {
       recent_points_.clear();
@@ -157,7 +157,7 @@ void LocalMapping::process(const Job& job) {
   const bool more_waiting = threaded_ && queued() > 0;
   if (!more_waiting) {
     ScopedStep step(times_, "lm_fuse");
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (!kf.bad) fuse_with_neighbours(map, kf);
   }
   if (!(threaded_ && queued() > 0)) {
@@ -166,7 +166,7 @@ void LocalMapping::process(const Job& job) {
       local_bundle_adjustment(map, kf);
     }
     ScopedStep step(times_, "lm_cull_keyframes");
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (!kf.bad) cull_keyframes(map, kf);
   }
   ++processed_;
@@ -195,7 +195,7 @@ void LocalMapping::cull_recent_points(Map& map, const KeyFrame& keyframe) {
 void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
   std::vector<KeyFrame*> neighbours;
   {
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (kf.bad) return;
     neighbours = kf.best_covisibles(20);
   }
@@ -211,7 +211,7 @@ void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
       max_cos[l] = std::cos(std::min(min_parallax * std::pow(pyr.scale[l], config_.coarse_start_parallax_power), M_PI / 2));
   for (KeyFrame* nb : neighbours) {
     // One neighbour per lock so tracking can run in between.
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (kf.bad || nb->bad) continue;
     const Eigen::Isometry3d T1 = kf.T_cw, T2 = nb->T_cw;
     const Eigen::Vector3d C1 = kf.camera_center(), C2 = nb->camera_center();
@@ -258,7 +258,7 @@ void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
       recent_points_.push_back(mp);
     }
   }
-  std::lock_guard<std::mutex> lock(map.mutex);
+  MapLock lock(map.mutex);
   if (!kf.bad) kf.update_connections();
 }
 
@@ -303,7 +303,7 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
   BundleAdjuster ba;
   const auto t0 = std::chrono::steady_clock::now();
   {
-    std::lock_guard<std::mutex> lock(map.mutex);
+    MapLock lock(map.mutex);
     if (kf.bad || map.keyframes().size() < 2) return;
     ba.collect_local(map, kf, ++ba_mark_ + (uint64_t{1} << 40), config_.local_ba_window);
   }
@@ -312,7 +312,7 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
   const bool complete = ba.solve(5, config_.local_ba_iterations, threaded_ ? &abort_ba_ : nullptr);
   if (!complete) ++ba_aborted_;
   const auto t2 = std::chrono::steady_clock::now();
-  std::lock_guard<std::mutex> lock(map.mutex);
+  MapLock lock(map.mutex);
   ba.apply(map);
   if (log::enabled(log::Level::debug)) {
     const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/log.hpp"
@@ -60,10 +61,9 @@ TrackResult Tracking::track(Frame frame) {
     result.features = static_cast<int>(frame.size());
   } else {
     std::shared_ptr<Map> map = atlas_.active_map();
-    std::unique_lock<std::mutex> lock = [&] {
-      ScopedStep step(times_, "track_wait_for_map_lock");
-      return std::unique_lock<std::mutex>(map->mutex);
-    }();
+    std::optional<ScopedStep> waiting_for_lock(std::in_place, times_, "track_wait_for_map_lock");
+    MapLock lock(map->mutex);
+    waiting_for_lock.reset();
     // The last frame follows its reference keyframe, which local BA may have moved.
     if (last_frame_.reference_keyframe && !last_frame_.reference_keyframe->bad) {
       const Eigen::Isometry3d T_lr = last_frame_.T_cw * last_ref_pose_at_track_.inverse();
@@ -196,7 +196,7 @@ TrackResult Tracking::initialize(Frame& frame) {
 
 bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Attempt& attempt) {
   std::shared_ptr<Map> map = atlas_.active_map();
-  std::unique_lock<std::mutex> lock(map->mutex);
+  MapLock lock(map->mutex);
   map->clear();
   map->coarse_start = attempt.all_levels;
   Frame& ref = initializer_.reference();

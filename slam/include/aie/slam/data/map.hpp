@@ -7,10 +7,10 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 #include "aie/slam/data/keyframe.hpp"
+#include "aie/slam/data/map_lock.hpp"
 
 namespace aie::slam {
 
@@ -20,7 +20,7 @@ class Map {
   const uint64_t id;
   // Guards every keyframe and map point of this map (coarse lock: tracking
   // holds it for a frame, local mapping for each of its steps).
-  mutable std::mutex mutex;
+  mutable MapMutex mutex;
   // The map was started from matches over every pyramid level: level 0 could
   // not match two frames, so its corners are noise here and the coarse
   // levels carry the map (Config::coarse_start_parallax_power).

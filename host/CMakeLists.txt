@@ -5,10 +5,21 @@
 #   dataset/  sequence readers (TUM, EuRoC, image folder, video)
 #   sim/      the underwater sequence simulator
 #   eval/     trajectory evaluation (ATE, RPE)
+#   classify/ `aie classify`: a classifier plugin over image files, accuracy
+#   enhance_tables/ `aie enhance-tables`: the paper's Tables 2-3 on real images
 #   pipeline/ the main loop of `aie run`
+#   experiment/ `aie experiment`: conditions x missions on simulated sequences
 #   benchmark/ `aie benchmark`: missions over independent sequences, N runs each
 #   cli/      the `aie` command and its subcommands
-foreach(d json metrics core dataset sim eval pipeline benchmark cli)
+
+# A library that cannot be built here says so at configure time and leaves
+# the reason for host/cli, which lists its command as not built.
+function(aie_not_built target reason)
+  message(STATUS "${target} not built: ${reason}")
+  set_property(GLOBAL PROPERTY AIE_NOT_BUILT_${target} "${reason}")
+endfunction()
+
+foreach(d json metrics core dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

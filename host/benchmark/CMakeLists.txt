@@ -1,6 +1,7 @@
 # aie_benchmark: `aie benchmark`, the missions over sequences the team did not
 # make, N runs each, beside a reference system's stored results.
 if(NOT TARGET aie_pipeline)
+  aie_not_built(aie_benchmark "needs aie_pipeline, not built")
   return()
 endif()
 add_library(aie_benchmark STATIC src/benchmark.cpp)

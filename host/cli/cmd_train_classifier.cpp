@@ -160,4 +160,10 @@ int run_train_classifier(int argc, char** argv) {
 }  // namespace
 
 // AIE_COMMAND pastes the name into an identifier, which a hyphen breaks.
-static const ::aie::cli::Registrar train_classifier_registrar("train-classifier", "train the AquaVisNet classifier (libtorch) and export ONNX", run_train_classifier);
+static const ::aie::cli::Registrar train_classifier_registrar("train-classifier",
+#ifdef AIE_HAVE_TRAINING
+                                                              "train the AquaVisNet classifier (libtorch) and export ONNX",
+#else
+                                                              "not built: libtorch was not found at configure time",
+#endif
+                                                              run_train_classifier);

@@ -1,7 +1,15 @@
 # aie_pipeline: the main loop of `aie run` (dataset -> enhancement chain ->
 # SLAM -> outputs and evaluation), as a library so tests and experiments reuse it.
-if(NOT (TARGET aie_dataset AND TARGET aie_slam AND TARGET aie_eval))
-  return()  # built once the rooms it joins exist
+set(missing "")
+foreach(t aie_dataset aie_slam aie_eval)
+  if(NOT TARGET ${t})
+    list(APPEND missing ${t})
+  endif()
+endforeach()
+if(missing)
+  list(JOIN missing ", " missing)
+  aie_not_built(aie_pipeline "needs ${missing}, not built")
+  return()
 endif()
 add_library(aie_pipeline STATIC src/run.cpp src/open_run.cpp src/frame_loop.cpp src/outputs.cpp)
 target_include_directories(aie_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,9 @@
+# aie_experiment: `aie experiment`, the comparison on simulated sequences
+# (every condition x every mission), the README's results table.
+if(NOT TARGET aie_pipeline)
+  aie_not_built(aie_experiment "needs aie_pipeline, not built")
+  return()
+endif()
+add_library(aie_experiment STATIC src/experiment.cpp)
+target_include_directories(aie_experiment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(aie_experiment PUBLIC aie_pipeline PRIVATE aie_sim aie_json Boost::filesystem)

@@ -1,5 +1,6 @@
 # host/: everything around the plugins and the SLAM core.
 #   json/     the header-only JSON writer shared by every room
+#   slam_settings/ a mission's slam { } onto the SLAM core's Config
 #   core/     plugin discovery and loading, mission files, the enhancement chain
 #   metrics/  no-reference image quality metrics
 #   dataset/  sequence readers (TUM, EuRoC, image folder, video)
@@ -19,7 +20,7 @@ function(aie_not_built target reason)
   set_property(GLOBAL PROPERTY AIE_NOT_BUILT_${target} "${reason}")
 endfunction()
 
-foreach(d json metrics core dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
+foreach(d json metrics slam_settings core dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

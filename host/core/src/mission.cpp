@@ -8,8 +8,8 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
-#include "aie/camera/orbslam_settings.hpp"
 #include "aie/sdk/params.hpp"
+#include "aie/slam_settings/slam_settings.hpp"
 
 #ifndef AIE_SOURCE_CONFIG_DIR
 #define AIE_SOURCE_CONFIG_DIR ""
@@ -160,15 +160,6 @@ void validate_params(const Mission& m, const PluginLibrary& lib, const aie::v1::
 
 namespace {
 
-void check_range(const Mission& m, const std::string& field, double value, double lo, double hi) {
-  if (value == 0) return;  // 0 = the default
-  if (!(value >= lo && value <= hi)) {  // NaN too
-    std::ostringstream o;
-    o << m.where(field) << field << " = " << value << " is outside [" << lo << ", " << hi << "]";
-    throw MissionError(o.str());
-  }
-}
-
 // The ParamSet a plan step runs with, keyed by position, for error messages.
 void validate_plan(const Mission& m, const PluginRegistry& reg, const aie::v1::EnhancementPlan& plan,
                    const std::string& prefix) {
@@ -260,22 +251,8 @@ void validate_mission(const Mission& m, const PluginRegistry& reg) {
   } catch (const PluginError& e) {
     plugin_error("fixed_plan", e);
   }
-  const aie::camera::OrbSettingLimits& orb = aie::camera::kOrbSettingLimits;  // as for ORBextractor.* keys
-  check_range(m, "slam.features", c.slam().features(), orb.min_features, orb.max_features);
-  check_range(m, "slam.pyramid_levels", c.slam().pyramid_levels(), orb.min_levels, orb.max_levels);
-  check_range(m, "slam.scale_factor", c.slam().scale_factor(), orb.min_scale_factor, orb.max_scale_factor);
-  check_range(m, "slam.ini_fast_threshold", c.slam().ini_fast_threshold(), orb.min_fast, orb.max_fast);
-  check_range(m, "slam.min_fast_threshold", c.slam().min_fast_threshold(), orb.min_fast, orb.max_fast);
-  check_range(m, "slam.init_feature_factor", c.slam().init_feature_factor(), 1, 8);
-  check_range(m, "slam.init_min_parallax_deg", c.slam().init_min_parallax_deg(), 0.1, 10);
-  check_range(m, "slam.init_min_parallax_deg_enhanced", c.slam().init_min_parallax_deg_enhanced(), 0.1, 10);
-  check_range(m, "slam.final_ba_iterations", c.slam().final_ba_iterations(), 0, 200);
-  check_range(m, "slam.final_ba_max_keyframes", c.slam().final_ba_max_keyframes(), 3, 1000000);
-  check_range(m, "slam.coarse_start_parallax_power", c.slam().coarse_start_parallax_power(), 0, 4);
-  if (c.slam().ini_fast_threshold() && c.slam().min_fast_threshold() &&
-      c.slam().min_fast_threshold() > c.slam().ini_fast_threshold())
-    throw MissionError(m.where("slam.min_fast_threshold") +
-                       "slam.min_fast_threshold must not exceed slam.ini_fast_threshold");
+  if (const auto problem = aie::slam_settings::check(c.slam()))
+    throw MissionError(m.where(problem->field) + problem->message);
 }
 
 }  // namespace aie::host

@@ -6,6 +6,7 @@
 #include <boost/filesystem.hpp>
 
 #include "aie/camera/orbslam_settings.hpp"
+#include "aie/slam_settings/slam_settings.hpp"
 #include "run_parts.hpp"
 
 namespace fs = boost::filesystem;
@@ -33,56 +34,49 @@ aie::camera::PinholeCamera pick_camera(const RunOptions& o, const aie::host::Mis
                            o.dataset);
 }
 
-// ORB settings in the order of precedence: the mission's slam {} where it
-// sets them, else the camera file's ORBextractor.* (an ORB-SLAM3 settings
-// file configures the features as it did in ORB-SLAM3), else the core's
-// defaults. Each mission value that overrides a different file value is
-// said in `notes`.
-void apply_orb_settings(const aie::v1::SlamSettings& s, const aie::camera::OrbExtractorSettings& file,
-                        const std::string& file_path, aie::slam::Config& c, std::vector<std::string>& notes) {
-  auto pick = [&](auto& target, const auto& from_file, auto mission_value, bool mission_set, const char* mission_key,
+// Each ORB value of the mission's slam {} that overrides a different one of
+// the camera file's ORBextractor.*, as a note for the user.
+std::vector<std::string> orb_override_notes(const aie::v1::SlamSettings& s,
+                                            const aie::camera::OrbExtractorSettings& file,
+                                            const std::string& file_path) {
+  std::vector<std::string> notes;
+  auto note = [&](const auto& from_file, bool mission_set, auto mission_value, const char* mission_key,
                   const char* file_key) {
-    if (from_file) target = *from_file;
-    if (!mission_set) return;
-    if (from_file && *from_file != mission_value) {
-      std::ostringstream note;
-      note << "mission slam." << mission_key << " " << mission_value << " overrides " << file_key << " "
-           << *from_file << " in " << file_path;
-      notes.push_back(note.str());
-    }
-    target = mission_value;
+    if (!mission_set || !from_file || *from_file == mission_value) return;
+    std::ostringstream o;
+    o << "mission slam." << mission_key << " " << mission_value << " overrides " << file_key << " " << *from_file
+      << " in " << file_path;
+    notes.push_back(o.str());
   };
-  pick(c.features, file.features, s.features(), s.features() != 0, "features", "ORBextractor.nFeatures");
-  pick(c.levels, file.levels, s.pyramid_levels(), s.pyramid_levels() != 0, "pyramid_levels", "ORBextractor.nLevels");
-  pick(c.scale_factor, file.scale_factor, s.scale_factor(), s.scale_factor() > 0, "scale_factor",
-       "ORBextractor.scaleFactor");
-  pick(c.ini_fast, file.ini_fast, s.ini_fast_threshold(), s.ini_fast_threshold() != 0, "ini_fast_threshold",
+  note(file.features, s.has_features(), s.features(), "features", "ORBextractor.nFeatures");
+  note(file.levels, s.has_pyramid_levels(), s.pyramid_levels(), "pyramid_levels", "ORBextractor.nLevels");
+  note(file.scale_factor, s.has_scale_factor(), s.scale_factor(), "scale_factor", "ORBextractor.scaleFactor");
+  note(file.ini_fast, s.has_ini_fast_threshold(), s.ini_fast_threshold(), "ini_fast_threshold",
        "ORBextractor.iniThFAST");
-  pick(c.min_fast, file.min_fast, s.min_fast_threshold(), s.min_fast_threshold() != 0, "min_fast_threshold",
+  note(file.min_fast, s.has_min_fast_threshold(), s.min_fast_threshold(), "min_fast_threshold",
        "ORBextractor.minThFAST");
+  return notes;
+}
+
+// The SLAM's settings in the order of precedence: the core's defaults, the
+// camera file's ORBextractor.* (an ORB-SLAM3 settings file configures the
+// features as it did in ORB-SLAM3), the mission's slam {}, and the command
+// line's --deterministic and --sync-mapping.
+aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o,
+                              const aie::camera::OrbExtractorSettings& file_orb, const std::string& file_path) {
+  aie::slam::Config c;
+  if (file_orb.features) c.features = *file_orb.features;
+  if (file_orb.levels) c.levels = *file_orb.levels;
+  if (file_orb.scale_factor) c.scale_factor = *file_orb.scale_factor;
+  if (file_orb.ini_fast) c.ini_fast = *file_orb.ini_fast;
+  if (file_orb.min_fast) c.min_fast = *file_orb.min_fast;
+  aie::slam_settings::apply(s, c);
   if (c.min_fast > c.ini_fast)
     throw std::runtime_error("ORB FAST thresholds: min " + std::to_string(c.min_fast) + " exceeds ini " +
                              std::to_string(c.ini_fast) + " once the mission (slam.*_fast_threshold) and " +
                              file_path + " (ORBextractor.*ThFAST) are combined");
-}
-
-aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& o,
-                              const aie::camera::OrbExtractorSettings& file_orb, const std::string& file_path,
-                              std::vector<std::string>& notes) {
-  aie::slam::Config c;
-  apply_orb_settings(s, file_orb, file_path, c, notes);
-  if (s.init_feature_factor()) c.init_feature_factor = s.init_feature_factor();
-  if (s.init_min_parallax_deg() > 0) c.init_min_parallax_deg = s.init_min_parallax_deg();
-  if (s.init_min_parallax_deg_enhanced() > 0) c.init_min_parallax_deg_enhanced = s.init_min_parallax_deg_enhanced();
-  if (s.has_final_ba_iterations()) c.final_ba_iterations = s.final_ba_iterations();
-  if (s.final_ba_max_keyframes()) c.final_ba_max_keyframes = s.final_ba_max_keyframes();
-  if (s.has_init_all_levels_fallback()) c.init_all_levels_fallback = s.init_all_levels_fallback();
-  if (s.has_coarse_start_parallax_power()) c.coarse_start_parallax_power = s.coarse_start_parallax_power();
-  if (s.has_pose_frames_before_init()) c.pose_frames_before_init = s.pose_frames_before_init();
-  c.deterministic = s.deterministic() || o.deterministic;
-  c.seed = s.seed();
-  c.threaded = o.threaded_mapping && !c.deterministic;
-  c.wait_for_local_mapping = !s.live_camera();
+  c.deterministic = c.deterministic || o.deterministic;
+  c.threaded = c.threaded && o.threaded_mapping && !c.deterministic;
   return c;
 }
 
@@ -116,10 +110,11 @@ std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
   if (o.save_enhanced) fs::create_directories(run->out / "enhanced");
   run->frames_csv = std::make_unique<FramesCsv>((run->out / "frames.csv").string());
 
-  std::vector<std::string> notes;
-  run->slam_config = slam_config(run->mission.config.slam(), o, settings.orb, run->camera_source, notes);
+  const auto& mission_slam = run->mission.config.slam();
+  run->slam_config = slam_config(mission_slam, o, settings.orb, run->camera_source);
   if (!o.quiet)
-    for (const auto& note : notes) std::cerr << "aie run: " << note << '\n';
+    for (const auto& note : orb_override_notes(mission_slam, settings.orb, run->camera_source))
+      std::cerr << "aie run: " << note << '\n';
   run->slam = std::make_unique<aie::slam::System>(run->camera, run->slam_config);
   return run;
 }

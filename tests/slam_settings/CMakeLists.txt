@@ -1,0 +1,1 @@
+aie_add_test(test_slam_settings SOURCES test_slam_settings.cpp LIBS aie_slam_settings aie_host_core)

@@ -10,9 +10,11 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <vector>
 
+#include "aie/slam/module/tracking.hpp"  // kWaitForMappingStep
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
 
@@ -45,15 +47,10 @@ struct RunResult {
   Stats stats;
 };
 
-RunResult run(const Config& config, int frames, const std::function<void()>& after_frame = {},
-              const std::function<void()>& before_shutdown = {}) {
+RunResult run(const Config& config, int frames) {
   System slam(test::test_camera(), config);
   const Sequence& seq = sequence();
-  for (int i = 0; i < frames; ++i) {
-    slam.track(seq.images[i], seq.truth[i].timestamp);
-    if (after_frame) after_frame();
-  }
-  if (before_shutdown) before_shutdown();
+  for (int i = 0; i < frames; ++i) slam.track(seq.images[i], seq.truth[i].timestamp);
   slam.shutdown();
   return {slam.trajectory(), slam.stats()};
 }
@@ -128,68 +125,149 @@ TEST(SystemEndToEnd, ThreadedLocalMappingTracksToo) {
   EXPECT_LT(ate, 0.01 * path_length(sequence().truth)) << summary(r.stats);
 }
 
-// A local mapping that falls behind (a loaded machine, or data that comes
-// faster than a camera): before each keyframe it waits until tracking has done
-// `lag` more frames. Counted in frames, not time, so that it lags as much under
-// a sanitizer as on a fast machine. Tracking that waits for local mapping stops
-// counting, so the wait also ends after `timeout`.
-constexpr int kLag = 16;  // frames tracked before the lagging local mapping takes each keyframe
+// Local mapping held busy at a known frame: it takes each keyframe that
+// tracking inserted at frame f only once tracking is at frame f +
+// busy_frames_after_keyframe + 1 (the first at which another keyframe may be
+// inserted) and holds the map for it. Local mapping needs the map to finish,
+// so that frame's keyframe decision sees it busy, on a fast machine as under
+// a sanitizer: no timeout decides anything here.
+class LocalMappingBusyAtTheNextKeyframe {
+ public:
+  struct Result {
+    Stats stats;
+    int keyframes = 0;          // inserted by tracking (not the two-view pair)
+    int keyframes_on_busy = 0;  // of them, at the first allowed frame (local mapping busy)
+    int mapping_waits = 0;      // times tracking waited for local mapping
+    bool gate_broken = false;   // the step that marks tracking holding the map is gone
+  };
 
-struct LaggingLocalMapping {
-  std::mutex mutex;
-  std::condition_variable cv;
-  int frames = 0;
-  bool done = false;
+  explicit LocalMappingBusyAtTheNextKeyframe(bool wait_for_local_mapping) {
+    config_.threaded = true;
+    config_.wait_for_local_mapping = wait_for_local_mapping;
+    config_.before_keyframe_job = [this] { hold_next_job(); };
+  }
 
-  Config config(int lag, std::chrono::milliseconds timeout) {
-    Config c;
-    c.threaded = true;
-    c.before_keyframe_job = [this, lag, timeout] {
-      std::unique_lock<std::mutex> lock(mutex);
-      const int target = frames + lag;
-      cv.wait_for(lock, timeout, [&] { return done || frames >= target; });
-    };
-    return c;
-  }
-  RunResult track_all(const Config& c) {
-    return run(c, kFrames, [this] { step(false); }, [this] { step(true); });
-  }
-  void step(bool finished) {
+  Result run(int frames) {
+    first_allowed_after_ = config_.busy_frames_after_keyframe + 1;
+    System slam(test::test_camera(), config_);
     {
-      std::lock_guard<std::mutex> lock(mutex);
-      ++frames;
-      done = done || finished;
+      std::lock_guard<std::mutex> lock(mutex_);
+      slam_ = &slam;
+      map_holds_before_.assign(frames + 1, 0);
     }
-    cv.notify_all();
+    const Sequence& seq = sequence();
+    Result r;
+    int last_keyframe = -1;  // frame of the last keyframe tracking inserted
+    bool previous_started_tracked = false, tracked = false;
+    for (int i = 0; i < frames; ++i) {
+      const int holds = map_holds(slam);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        // A frame that starts tracked takes the map once: else the gate cannot see it.
+        if (previous_started_tracked && holds != map_holds_before_[i - 1] + 1) gate_broken_ = true;
+        map_holds_before_[i] = holds;
+        started_ = i;
+      }
+      cv_.notify_all();
+      const TrackResult t = slam.track(seq.images[i], seq.truth[i].timestamp);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        returned_ = i;
+        if (t.initialized_now) {
+          keyframe_frames_.insert(keyframe_frames_.end(), {-1, -1});  // the pair: not held
+          last_keyframe = -1;
+        } else if (t.new_keyframe) {
+          keyframe_frames_.push_back(i);
+          ++r.keyframes;
+          if (last_keyframe >= 0 && i == last_keyframe + first_allowed_after_) ++r.keyframes_on_busy;
+          last_keyframe = i;
+        }
+      }
+      cv_.notify_all();
+      previous_started_tracked = tracked;
+      tracked = t.state == TrackingState::Ok;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    slam.shutdown();
+    r.stats = slam.stats();
+    if (auto it = r.stats.step_times_ms.find(kWaitForMappingStep); it != r.stats.step_times_ms.end())
+      r.mapping_waits = it->second.second;
+    r.gate_broken = gate_broken_;
+    return r;
   }
+
+ private:
+  // Tracking's acquisitions of the map so far (one per frame it starts tracked).
+  static int map_holds(const System& slam) {
+    const auto steps = slam.stats().step_times_ms;
+    const auto it = steps.find("track_wait_for_map_lock");
+    return it == steps.end() ? 0 : it->second.second;
+  }
+
+  // Runs on the local mapping thread before each keyframe job, in queue order.
+  void hold_next_job() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const size_t job = jobs_++;
+    cv_.wait(lock, [&] { return done_ || job < keyframe_frames_.size(); });
+    if (done_ || keyframe_frames_[job] < 0) return;
+    const int frame = keyframe_frames_[job] + first_allowed_after_;
+    cv_.wait(lock, [&] { return done_ || started_ >= frame; });
+    // Until tracking holds the map for that frame, or tracked it without (a lost track).
+    while (!done_ && !gate_broken_ && returned_ < frame) {
+      const int before = map_holds_before_[frame];
+      const System& slam = *slam_;
+      lock.unlock();
+      const bool held = map_holds(slam) > before;
+      if (!held) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      lock.lock();
+      if (held) break;
+    }
+  }
+
+  Config config_;
+  int first_allowed_after_ = 0;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  const System* slam_ = nullptr;
+  std::vector<int> keyframe_frames_;  // per keyframe job, in queue order: its frame (-1: not held)
+  std::vector<int> map_holds_before_;  // per frame: map_holds() when it started
+  size_t jobs_ = 0;
+  int started_ = -1, returned_ = -1;
+  bool done_ = false, gate_broken_ = false;
 };
 
-// Tracking waits for the lagging local mapping and keeps one accurate map;
-// no local BA is cut short.
-TEST(SystemEndToEnd, TrackingWaitsForALaggingLocalMapping) {
-  LaggingLocalMapping lagging;
-  const RunResult r = lagging.track_all(lagging.config(kLag, std::chrono::milliseconds(100)));
-  EXPECT_EQ(r.stats.maps, 1) << summary(r.stats);
-  EXPECT_GE(r.stats.frames_tracked, static_cast<int>(0.95 * kFrames)) << summary(r.stats);
-  EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r.stats);
-  EXPECT_GT(r.stats.mapping_wait_s, 0.0) << summary(r.stats);  // it did wait
-  int matched = 0;
-  EXPECT_LT(test::ate_rms_sim3(r.trajectory, sequence().truth, &matched), 0.01 * path_length(sequence().truth))
-      << summary(r.stats);
+constexpr int kBusyMappingFrames = 60;
+
+std::string summary(const LocalMappingBusyAtTheNextKeyframe::Result& r) {
+  return summary(r.stats) + ", keyframes inserted " + std::to_string(r.keyframes) + ", of them with local mapping busy " +
+         std::to_string(r.keyframes_on_busy) + ", waits " + std::to_string(r.mapping_waits);
 }
 
-// The live-camera rules (never wait) on the same lagging local mapping: the
-// failure that waiting prevents (measured: the track lost, 4 maps, ATE 0.47 m),
-// so that the test above can tell the two apart.
-TEST(SystemEndToEnd, WithoutWaitingALaggingLocalMappingCostsTheTrack) {
-  LaggingLocalMapping lagging;
-  Config config = lagging.config(kLag, std::chrono::hours(1));
-  config.wait_for_local_mapping = false;
-  const RunResult r = lagging.track_all(config);
-  EXPECT_EQ(r.stats.mapping_wait_s, 0.0);
-  int matched = 0;
-  const double ate = test::ate_rms_sim3(r.trajectory, sequence().truth, &matched);
-  EXPECT_TRUE(r.stats.maps > 1 || ate > 0.01 * path_length(sequence().truth)) << summary(r.stats) << ", ATE " << ate;
+// Recorded data: a keyframe wanted while local mapping is busy waits for it,
+// BA included, instead of being put off, so local BAs are never cut short.
+TEST(SystemEndToEnd, TrackingWaitsForABusyLocalMappingToInsertTheKeyframe) {
+  const auto r = LocalMappingBusyAtTheNextKeyframe(true).run(kBusyMappingFrames);
+  ASSERT_FALSE(r.gate_broken) << "tracking no longer records track_wait_for_map_lock: the test cannot hold local mapping";
+  ASSERT_EQ(r.stats.maps, 1) << summary(r);  // a lost track re-initialises, and the pair may cut a BA short
+  EXPECT_GT(r.keyframes_on_busy, 0) << summary(r);
+  EXPECT_GE(r.mapping_waits, r.keyframes_on_busy) << summary(r);
+  EXPECT_GT(r.stats.mapping_wait_s, 0.0) << summary(r);
+  EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r);
+}
+
+// A live camera (wait_for_local_mapping off) never stalls: the keyframe
+// wanted while local mapping is busy is put off to a later frame.
+TEST(SystemEndToEnd, ALiveCameraPutsOffTheKeyframeWhileLocalMappingIsBusy) {
+  const auto r = LocalMappingBusyAtTheNextKeyframe(false).run(kBusyMappingFrames);
+  ASSERT_FALSE(r.gate_broken) << "tracking no longer records track_wait_for_map_lock: the test cannot hold local mapping";
+  EXPECT_EQ(r.keyframes_on_busy, 0) << summary(r);
+  EXPECT_EQ(r.mapping_waits, 0) << summary(r);
+  EXPECT_EQ(r.stats.mapping_wait_s, 0.0) << summary(r);
+  EXPECT_GT(r.keyframes, 0) << summary(r);  // put off, not dropped
 }
 
 // A lap and a third of a faster circle (10 s a lap): the last third revisits

@@ -194,10 +194,12 @@ void LocalMapping::cull_recent_points(Map& map, const KeyFrame& keyframe) {
 
 void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
   std::vector<KeyFrame*> neighbours;
+  bool coarse_start = false;
   {
     MapLock lock(map.mutex);
     if (kf.bad) return;
     neighbours = kf.best_covisibles(20);
+    coarse_start = map.coarse_start;
   }
   const CameraGeometry& cam = *kf.camera;
   const ScalePyramid& pyr = *kf.pyramid;
@@ -206,7 +208,7 @@ void LocalMapping::create_new_points(Map& map, KeyFrame& kf) {
   // Least parallax of a new point by the coarser keypoint's level, as cosines.
   const double min_parallax = std::acos(kMaxCosParallax);
   std::vector<double> max_cos(pyr.scale.size(), kMaxCosParallax);
-  if (map.coarse_start && config_.coarse_start_parallax_power > 0)
+  if (coarse_start && config_.coarse_start_parallax_power > 0)
     for (size_t l = 0; l < max_cos.size(); ++l)
       max_cos[l] = std::cos(std::min(min_parallax * std::pow(pyr.scale[l], config_.coarse_start_parallax_power), M_PI / 2));
   for (KeyFrame* nb : neighbours) {

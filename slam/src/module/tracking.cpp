@@ -323,7 +323,7 @@ void Tracking::update_local_map(Frame& frame) {
   const size_t direct = local_keyframes_.size();
   for (size_t k = 0; k < direct && local_keyframes_.size() < kMaxLocalKeyframes; ++k) {
     KeyFrame* kf = local_keyframes_[k].get();
-    auto add = [&](KeyFrame* n) {
+    auto add = [&](KeyFrame* n) AIE_REQUIRES(map_data) {
       if (!n || n->bad || n->marked_for_tracking == frame.id) return;
       n->marked_for_tracking = frame.id;
       local_keyframes_.push_back(n->shared_from_this());
@@ -409,7 +409,8 @@ KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) cons
   figures.last_keyframe_id = last_keyframe_id_;
   if (config_.threaded) figures.mapping_idle = local_mapping_.idle();
   figures.mapping_queued = local_mapping_.queued();
-  return keyframe_policy_.decide(figures, [&frame](uint64_t one_observer_before) {
+  // The policy calls `coverage` from within this call, under the lock held here.
+  return keyframe_policy_.decide(figures, [&frame](uint64_t one_observer_before) AIE_REQUIRES(map_data) {
     return point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes,
                           one_observer_before);
   });

@@ -1,6 +1,9 @@
 // Keyframes, map points and the maps that own them. Every mutable field here is
-// guarded by the owning Map's mutex; the features themselves are immutable, but
-// a culled keyframe drops its pointer to them (under the mutex).
+// guarded by the owning Map's mutex, and so is every member function that reads
+// one: AIE_GUARDED_BY(map_data) and AIE_REQUIRES(map_data) (data/map_lock.hpp),
+// checked by Clang in scripts/thread-safety. The const fields need no lock. The
+// features themselves are immutable, but a culled keyframe drops its pointer to
+// them (under the mutex).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "aie/slam/data/frame.hpp"
+#include "aie/slam/data/map_lock.hpp"
 
 namespace aie::slam {
 
@@ -28,38 +32,38 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   const std::shared_ptr<const ScalePyramid> pyramid;
   // Null once the keyframe is culled: only the trajectory still needs it, through
   // its parent link and T_c_parent_at_cull.
-  std::shared_ptr<const Features> features;
+  std::shared_ptr<const Features> features AIE_GUARDED_BY(map_data);
 
-  Eigen::Isometry3d T_cw;
-  std::vector<std::shared_ptr<MapPoint>> map_points;  // per keypoint
+  Eigen::Isometry3d T_cw AIE_GUARDED_BY(map_data);
+  std::vector<std::shared_ptr<MapPoint>> map_points AIE_GUARDED_BY(map_data);  // per keypoint
   // Covisibility graph: neighbour id -> (neighbour, shared points).
-  std::map<uint64_t, std::pair<KeyFrame*, int>> covisibility;
+  std::map<uint64_t, std::pair<KeyFrame*, int>> covisibility AIE_GUARDED_BY(map_data);
   // Spanning tree. A culled keyframe keeps only its parent and its pose relative
   // to it (features, point slots and edges are released) so that frames that
   // referenced it still follow the map.
-  std::shared_ptr<KeyFrame> parent;
-  std::map<uint64_t, KeyFrame*> children;
-  Eigen::Isometry3d T_c_parent_at_cull = Eigen::Isometry3d::Identity();
-  bool bad = false;
-  uint64_t marked_for_local_ba = UINT64_MAX;  // scratch marks of the modules
-  uint64_t marked_for_fuse = UINT64_MAX;
-  uint64_t marked_for_tracking = UINT64_MAX;
+  std::shared_ptr<KeyFrame> parent AIE_GUARDED_BY(map_data);
+  std::map<uint64_t, KeyFrame*> children AIE_GUARDED_BY(map_data);
+  Eigen::Isometry3d T_c_parent_at_cull AIE_GUARDED_BY(map_data) = Eigen::Isometry3d::Identity();
+  bool bad AIE_GUARDED_BY(map_data) = false;
+  uint64_t marked_for_local_ba AIE_GUARDED_BY(map_data) = UINT64_MAX;  // scratch marks of the modules
+  uint64_t marked_for_fuse AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  uint64_t marked_for_tracking AIE_GUARDED_BY(map_data) = UINT64_MAX;
 
-  Eigen::Vector3d camera_center() const { return T_cw.inverse().translation(); }
+  Eigen::Vector3d camera_center() const AIE_REQUIRES(map_data) { return T_cw.inverse().translation(); }
   // Current world->camera pose, through the parent chain when culled.
-  Eigen::Isometry3d pose_cw() const;
-  size_t size() const { return features ? features->size() : 0; }
+  Eigen::Isometry3d pose_cw() const AIE_REQUIRES(map_data);
+  size_t size() const AIE_REQUIRES(map_data) { return features ? features->size() : 0; }
   // Neighbours by decreasing weight (ties by id), at most n (n < 0: all).
-  std::vector<KeyFrame*> best_covisibles(int n) const;
+  std::vector<KeyFrame*> best_covisibles(int n) const AIE_REQUIRES(map_data);
   // Map points seen by at least min_observations keyframes.
-  int tracked_points(int min_observations) const;
+  int tracked_points(int min_observations) const AIE_REQUIRES(map_data);
   // Median depth of its map points (0 when none).
-  double median_depth() const;
+  double median_depth() const AIE_REQUIRES(map_data);
   // Rebuilds the covisibility edges from map point observations (both sides)
   // and sets the spanning-tree parent on the first call.
-  void update_connections();
-  void erase_connection(uint64_t neighbour_id);
-  int point_index(const MapPoint* point) const;
+  void update_connections() AIE_REQUIRES(map_data);
+  void erase_connection(uint64_t neighbour_id) AIE_REQUIRES(map_data);
+  int point_index(const MapPoint* point) const AIE_REQUIRES(map_data);
 };
 
 class MapPoint {
@@ -69,26 +73,28 @@ class MapPoint {
   const uint64_t id;
   const uint64_t map_id;
   const uint64_t first_keyframe_id;
-  Eigen::Vector3d position;
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // mean viewing direction
-  double min_distance = 0, max_distance = 0;       // scale-invariance range
-  cv::Mat descriptor;                              // 1 x 32, the most central of its observations
-  std::map<uint64_t, std::pair<KeyFrame*, int>> observations;  // keyframe id -> (keyframe, keypoint)
-  KeyFrame* reference_keyframe;
-  int visible = 1;  // times predicted in view by tracking
-  int found = 1;    // times actually matched
-  bool bad = false;
-  uint64_t marked_for_tracking = UINT64_MAX;
-  uint64_t marked_for_local_ba = UINT64_MAX;
-  uint64_t marked_for_fuse = UINT64_MAX;
-  uint64_t marked_local_points = UINT64_MAX;
+  Eigen::Vector3d position AIE_GUARDED_BY(map_data);
+  Eigen::Vector3d normal AIE_GUARDED_BY(map_data) = Eigen::Vector3d::Zero();  // mean viewing direction
+  double min_distance AIE_GUARDED_BY(map_data) = 0;  // scale-invariance range
+  double max_distance AIE_GUARDED_BY(map_data) = 0;
+  cv::Mat descriptor AIE_GUARDED_BY(map_data);  // 1 x 32, the most central of its observations
+  // keyframe id -> (keyframe, keypoint)
+  std::map<uint64_t, std::pair<KeyFrame*, int>> observations AIE_GUARDED_BY(map_data);
+  KeyFrame* reference_keyframe AIE_GUARDED_BY(map_data);
+  int visible AIE_GUARDED_BY(map_data) = 1;  // times predicted in view by tracking
+  int found AIE_GUARDED_BY(map_data) = 1;    // times actually matched
+  bool bad AIE_GUARDED_BY(map_data) = false;
+  uint64_t marked_for_tracking AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  uint64_t marked_for_local_ba AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  uint64_t marked_for_fuse AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  uint64_t marked_local_points AIE_GUARDED_BY(map_data) = UINT64_MAX;
 
-  void add_observation(KeyFrame* keyframe, int index);
-  double found_ratio() const { return static_cast<double>(found) / visible; }
-  void update_normal_and_depth();
-  void compute_distinctive_descriptor();
+  void add_observation(KeyFrame* keyframe, int index) AIE_REQUIRES(map_data);
+  double found_ratio() const AIE_REQUIRES(map_data) { return static_cast<double>(found) / visible; }
+  void update_normal_and_depth() AIE_REQUIRES(map_data);
+  void compute_distinctive_descriptor() AIE_REQUIRES(map_data);
   // Pyramid level at which a point at this distance should be detected.
-  int predict_level(double distance, const ScalePyramid& pyramid) const;
+  int predict_level(double distance, const ScalePyramid& pyramid) const AIE_REQUIRES(map_data);
 };
 
 }  // namespace aie::slam

@@ -19,41 +19,42 @@ class Map {
   explicit Map(uint64_t id) : id(id) {}
   const uint64_t id;
   // Guards every keyframe and map point of this map (coarse lock: tracking
-  // holds it for a frame, local mapping for each of its steps).
+  // holds it for a frame, local mapping for each of its steps); holding it is
+  // the map_data role of the annotations (data/map_lock.hpp).
   mutable MapMutex mutex;
   // The map was started from matches over every pyramid level: level 0 could
   // not match two frames, so its corners are noise here and the coarse
   // levels carry the map (Config::coarse_start_parallax_power).
-  bool coarse_start = false;
+  bool coarse_start AIE_GUARDED_BY(map_data) = false;
 
-  void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe);
-  void add_point(const std::shared_ptr<MapPoint>& point);
+  void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe) AIE_REQUIRES(map_data);
+  void add_point(const std::shared_ptr<MapPoint>& point) AIE_REQUIRES(map_data);
   // Marks the point bad and removes it from every keyframe and from the map.
-  void erase_point(MapPoint* point);
+  void erase_point(MapPoint* point) AIE_REQUIRES(map_data);
   // Marks the keyframe bad, removes its observations (points left with fewer than
   // two are erased), its covisibility edges, re-parents its children and drops it.
   // It releases its features and point slots; what stays (for trajectory records
   // that refer to it) is its parent link and its pose relative to the parent.
-  void erase_keyframe(KeyFrame* keyframe);
+  void erase_keyframe(KeyFrame* keyframe) AIE_REQUIRES(map_data);
   // Removes one observation; the point is erased when fewer than two remain.
-  void erase_observation(KeyFrame* keyframe, int index);
+  void erase_observation(KeyFrame* keyframe, int index) AIE_REQUIRES(map_data);
   // Puts `keep` in every slot of `drop` and erases `drop`.
-  void replace_point(MapPoint* drop, const std::shared_ptr<MapPoint>& keep);
+  void replace_point(MapPoint* drop, const std::shared_ptr<MapPoint>& keep) AIE_REQUIRES(map_data);
 
   // Drops everything (a failed initialisation).
-  void clear();
+  void clear() AIE_REQUIRES(map_data);
 
-  const std::map<uint64_t, std::shared_ptr<KeyFrame>>& keyframes() const { return keyframes_; }
-  const std::map<uint64_t, std::shared_ptr<MapPoint>>& points() const { return points_; }
-  std::shared_ptr<KeyFrame> keyframe(uint64_t id) const;
-  std::shared_ptr<MapPoint> point(uint64_t id) const;
-  uint64_t origin_keyframe_id = 0;
-  int keyframes_culled = 0;
-  int points_culled = 0;
+  const std::map<uint64_t, std::shared_ptr<KeyFrame>>& keyframes() const AIE_REQUIRES(map_data) { return keyframes_; }
+  const std::map<uint64_t, std::shared_ptr<MapPoint>>& points() const AIE_REQUIRES(map_data) { return points_; }
+  std::shared_ptr<KeyFrame> keyframe(uint64_t id) const AIE_REQUIRES(map_data);
+  std::shared_ptr<MapPoint> point(uint64_t id) const AIE_REQUIRES(map_data);
+  uint64_t origin_keyframe_id AIE_GUARDED_BY(map_data) = 0;
+  int keyframes_culled AIE_GUARDED_BY(map_data) = 0;
+  int points_culled AIE_GUARDED_BY(map_data) = 0;
 
  private:
-  std::map<uint64_t, std::shared_ptr<KeyFrame>> keyframes_;
-  std::map<uint64_t, std::shared_ptr<MapPoint>> points_;
+  std::map<uint64_t, std::shared_ptr<KeyFrame>> keyframes_ AIE_GUARDED_BY(map_data);
+  std::map<uint64_t, std::shared_ptr<MapPoint>> points_ AIE_GUARDED_BY(map_data);
 };
 
 class Atlas {

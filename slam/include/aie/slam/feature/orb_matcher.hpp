@@ -1,12 +1,15 @@
 // Descriptor matching: window search for initialisation, projection searches
 // for tracking, epipolar search for triangulation and map point fusion.
-// Callers hold the map mutex for every function that touches map points.
+// Callers hold the map mutex for every function that touches map points
+// (AIE_REQUIRES(map_data)).
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
+
+#include "aie/slam/data/map_lock.hpp"
 
 namespace aie::slam {
 
@@ -29,7 +32,8 @@ int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eige
                               int max_level = 0);
 
 // Projects the last frame's inlier points with current.T_cw and matches them.
-int search_by_projection(Frame& current, const Frame& last, double radius_px, bool check_orientation = true);
+int search_by_projection(Frame& current, const Frame& last, double radius_px, bool check_orientation = true)
+    AIE_REQUIRES(map_data);
 
 // Tracking's projection search of the last frame: ORB-SLAM's motion-model
 // search window, and the least it must match.
@@ -39,25 +43,27 @@ constexpr int kMinProjectionMatches = 20;
 // The last frame's points projected with frame.T_cw and matched within
 // kProjectionRadiusPx of where they land, or twice that when that finds under
 // kMinProjectionMatches. Clears frame's earlier matches. Returns the matches.
-int match_last_frame(Frame& frame, const Frame& last);
+int match_last_frame(Frame& frame, const Frame& last) AIE_REQUIRES(map_data);
 
 // Projects local map points (not yet matched in `current`) into it. Points
 // predicted in view get visible++ by the caller. radius scaled by the level.
 int search_by_projection(Frame& current, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px,
-                         double ratio = 0.8);
+                         double ratio = 0.8) AIE_REQUIRES(map_data);
 
 // Brute-force descriptor matching of a keyframe's points against a frame, with
 // a ratio test and orientation check (stands in for bag-of-words matching).
-int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio = 0.7);
+int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio = 0.7) AIE_REQUIRES(map_data);
 
 // Unmatched features of kf1 and kf2 consistent with the fundamental matrix
 // F12 (x1^T F12 x2 = 0). Returns pairs (i1, i2).
 std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf2,
-                                                          const Eigen::Matrix3d& F12, bool check_orientation = true);
+                                                          const Eigen::Matrix3d& F12, bool check_orientation = true)
+    AIE_REQUIRES(map_data);
 
 // Projects points into kf: merges with the point already there or adds an
 // observation. Returns the number fused.
-int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px = 3.0);
+int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px = 3.0)
+    AIE_REQUIRES(map_data);
 
 // Keeps the matches in the three most populated rotation bins (30 bins).
 // angle_diffs[i] < 0 marks an absent match; returns the indices to drop.

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "aie/slam/config.hpp"
+#include "aie/slam/data/map_lock.hpp"
 #include "aie/slam/timing.hpp"
 
 namespace aie::slam {
@@ -36,14 +37,15 @@ struct PointCoverage {
 };
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
                              const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
-                             uint64_t one_observer_before = ~uint64_t{0});
+                             uint64_t one_observer_before = ~uint64_t{0}) AIE_REQUIRES(map_data);
 
 // Keyframes that must also see a point for it to count as covered (ORB-SLAM's culling rule).
 constexpr int kCoveringKeyframes = 3;
 
 // A keyframe is redundant when more than `ratio` of its points are covered by
 // `min_other_observers` other keyframes. Caller holds the map mutex.
-bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = kCoveringKeyframes, double ratio = 0.9);
+bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = kCoveringKeyframes, double ratio = 0.9)
+    AIE_REQUIRES(map_data);
 
 class LocalMapping {
  public:
@@ -56,18 +58,18 @@ class LocalMapping {
   // the second's arrival.
   void insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes);
   // Synchronous mode: processes everything queued, in order.
-  void process_pending();
+  void process_pending() AIE_EXCLUDES(map_data);
   // True when nothing is queued or being processed.
   bool idle() const;
   size_t queued() const;
   // Blocks until idle() (returns at once in synchronous mode). The caller must
   // not hold the map mutex: local mapping needs it to finish.
-  void wait_until_idle();
+  void wait_until_idle() AIE_EXCLUDES(map_data);
   // Threaded mode: cuts the running local BA short (tracking wants to insert a
   // keyframe). Inserting a keyframe does the same.
   void interrupt_ba() { abort_ba_ = true; }
   // Processes what is queued, then joins the thread. Idempotent.
-  void stop();
+  void stop() AIE_EXCLUDES(map_data);
 
   int keyframes_processed() const { return processed_.load(); }
   int local_ba_aborted() const { return ba_aborted_.load(); }
@@ -77,15 +79,15 @@ class LocalMapping {
     std::shared_ptr<Map> map;
     std::shared_ptr<KeyFrame> keyframe;
   };
-  void run();
+  void run() AIE_EXCLUDES(map_data);
   bool pop(Job& job, bool wait);  // takes the next job; false: none (and, waiting, stop requested)
   void finish_job();              // clears busy_, wakes wait_until_idle()
-  void process(const Job& job);
-  void cull_recent_points(Map& map, const KeyFrame& keyframe);
-  void create_new_points(Map& map, KeyFrame& keyframe);
-  void fuse_with_neighbours(Map& map, KeyFrame& keyframe);
-  void local_bundle_adjustment(Map& map, KeyFrame& keyframe);
-  void cull_keyframes(Map& map, KeyFrame& keyframe);
+  void process(const Job& job) AIE_EXCLUDES(map_data);
+  void cull_recent_points(Map& map, const KeyFrame& keyframe) AIE_REQUIRES(map_data);
+  void create_new_points(Map& map, KeyFrame& keyframe) AIE_EXCLUDES(map_data);
+  void fuse_with_neighbours(Map& map, KeyFrame& keyframe) AIE_REQUIRES(map_data);
+  void local_bundle_adjustment(Map& map, KeyFrame& keyframe) AIE_EXCLUDES(map_data);
+  void cull_keyframes(Map& map, KeyFrame& keyframe) AIE_REQUIRES(map_data);
 
   Config config_;
   Atlas& atlas_;

@@ -10,6 +10,7 @@
 
 #include "aie/slam/config.hpp"
 #include "aie/slam/data/frame.hpp"
+#include "aie/slam/data/map_lock.hpp"
 
 namespace aie::slam {
 
@@ -44,7 +45,7 @@ class PreInitPoser {
   // fails. `reference` is the first keyframe's frame, `second_time` the
   // second keyframe's time. Caller holds the map lock.
   std::vector<PosedFrame> pose(const Frame& reference, const KeyFrame& first, const KeyFrame& second,
-                               double second_time);
+                               double second_time) AIE_REQUIRES(map_data);
 
  private:
   struct WaitingFrame {

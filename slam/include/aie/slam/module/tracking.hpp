@@ -30,7 +30,7 @@ class Tracking {
  public:
   Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times);
   // Takes the frame's features; fills result. Locks the active map as needed.
-  TrackResult track(Frame frame);
+  TrackResult track(Frame frame) AIE_EXCLUDES(map_data);
   bool initialized() const { return state_ == TrackingState::Ok; }
 
   using FrameRecord = TrajectoryRecorder::FrameRecord;
@@ -39,15 +39,15 @@ class Tracking {
   Stats stats() const { return recorder_.stats(); }  // tracking-side counters only
 
  private:
-  TrackResult initialize(Frame& frame);
-  bool create_initial_map(Frame& frame, const MonocularInitializer::Attempt& attempt);
-  bool track_with_motion_model(Frame& frame);
-  bool track_reference_keyframe(Frame& frame);
-  bool track_local_map(Frame& frame, int& inliers);
-  void update_local_map(Frame& frame);
-  void add_revisited_keyframes(const Frame& frame);
-  KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const;
-  void create_keyframe(Frame& frame);
+  TrackResult initialize(Frame& frame) AIE_EXCLUDES(map_data);
+  bool create_initial_map(Frame& frame, const MonocularInitializer::Attempt& attempt) AIE_EXCLUDES(map_data);
+  bool track_with_motion_model(Frame& frame) AIE_REQUIRES(map_data);
+  bool track_reference_keyframe(Frame& frame) AIE_REQUIRES(map_data);
+  bool track_local_map(Frame& frame, int& inliers) AIE_REQUIRES(map_data);
+  void update_local_map(Frame& frame) AIE_REQUIRES(map_data);
+  void add_revisited_keyframes(const Frame& frame) AIE_REQUIRES(map_data);
+  KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const AIE_REQUIRES(map_data);
+  void create_keyframe(Frame& frame) AIE_REQUIRES(map_data);
   void start_new_map();
   // The frame's record: tracked (through frame.reference_keyframe) or not. Returns its index.
   size_t add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref = Eigen::Isometry3d::Identity());

@@ -9,6 +9,8 @@
 #include <memory>
 #include <vector>
 
+#include "aie/slam/data/map_lock.hpp"
+
 namespace aie::slam {
 
 struct Frame;
@@ -21,7 +23,7 @@ constexpr double kChi2Mono = 5.991;  // 95% of chi-square with 2 dof
 // Optimises frame.T_cw against its matched map points (4 rounds, Huber loss,
 // outliers re-classified each round). Sets frame.outlier. Returns inliers.
 // Caller holds the map mutex.
-int optimize_pose(Frame& frame);
+int optimize_pose(Frame& frame) AIE_REQUIRES(map_data);
 
 // A bundle adjustment problem copied out of the map so that it can be solved
 // without holding the map mutex, then written back.
@@ -29,11 +31,13 @@ class BundleAdjuster {
  public:
   // Local BA around `keyframe`: it and its covisible keyframes are optimised,
   // keyframes that also see the local points are fixed. Caller holds the lock.
-  void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window = 12);
-  // Every keyframe and point of the map; the origin keyframe is fixed.
-  void collect_global(const Map& map);
+  void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window = 12) AIE_REQUIRES(map_data);
+  // Every keyframe and point of the map; the origin keyframe is fixed. Caller
+  // holds the lock.
+  void collect_global(const Map& map) AIE_REQUIRES(map_data);
   // Two passes: `first_iterations` with Huber, outliers dropped, then
-  // `second_iterations` without. No lock needed. When `abort` is given and
+  // `second_iterations` without. No lock needed: it touches only the copy
+  // (the analysis checks that it reads no map data). When `abort` is given and
   // becomes true (tracking has a new keyframe waiting), the solver stops after
   // its current iteration, keeps what it reached and skips the second pass.
   // Returns false when it was cut short.
@@ -41,7 +45,7 @@ class BundleAdjuster {
   // Writes poses and points back (skipping culled ones) and erases the
   // observations that stayed outliers. Caller holds the lock. Returns the
   // number of observations erased.
-  int apply(Map& map);
+  int apply(Map& map) AIE_REQUIRES(map_data);
 
   size_t keyframe_count() const { return poses_.size(); }
   size_t point_count() const { return points_.size(); }

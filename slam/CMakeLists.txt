@@ -1,5 +1,5 @@
 # slam/: the monocular SLAM core (filled by the SLAM issues).
-foreach(d camera)
+foreach(d camera place)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

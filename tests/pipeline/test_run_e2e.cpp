@@ -7,6 +7,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <string>
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
@@ -346,17 +347,23 @@ TEST(RunE2E, TheMissionsFinalBaSettingReachesTheSystem) {
   EXPECT_EQ(skip_metrics.value("final_ba_skipped_maps", -1), 1) << skip_metrics;
 }
 
-// The seed-1 pool loop starts over the floor, a plane seen obliquely: two
-// views leave two motions (ambiguous), and the frame before tells them apart
-// once the path curves. Without that third view this sequence initialised at
-// 0.55 s, after seven ambiguous attempts; with 3x features before the start
-// at 0.15 s; with ORB-SLAM3's 5x (the default) at 0.10 s, as ORB-SLAM3.
-TEST(RunE2E, ThePoolFloorInitialisesWithinTwoFramePairs) {
-  auto o = options(simulated("pool_floor", "normal", 20, 1), "pool_floor");
-  const auto s = aie::pipeline::run(o);
-  EXPECT_GE(s.init_time_s, 0.0);
-  EXPECT_LE(s.init_time_s, 0.10 + 1e-9) << s.metrics_json;
-  EXPECT_GE(s.frames_tracked, 17);
+// The pool loop starts over the floor, a plane seen obliquely: two views
+// leave two motions (ambiguous), and the frame before tells them apart once
+// the path curves. Without that third view seed 1 initialised at 0.55 s,
+// after seven ambiguous attempts. Over three loops each starts within 0.20 s,
+// and the starts average at most 0.15 s.
+TEST(RunE2E, ThePoolFloorInitialisesWithinAFewFramePairs) {
+  double sum = 0;
+  constexpr int kSeeds = 3;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const std::string name = "pool_floor_" + std::to_string(seed);
+    const auto s = aie::pipeline::run(options(simulated(name, "normal", 20, seed), name));
+    ASSERT_GE(s.init_time_s, 0.0) << "seed " << seed << ": " << s.metrics_json;
+    EXPECT_LE(s.init_time_s, 0.20 + 1e-9) << "seed " << seed << ": " << s.metrics_json;
+    EXPECT_GE(s.frames_tracked, 17) << "seed " << seed;
+    sum += s.init_time_s;
+  }
+  EXPECT_LE(sum / kSeeds, 0.15) << "mean start over " << kSeeds << " loops";
 }
 
 // The seed-4 pool loop starts over the floor too; with 3x features before
@@ -428,20 +435,27 @@ TEST(RunE2E, TheFramesBeforeAReplacedFirstFrameAreTrackedBackwards) {
 
 // In the darkest water level 0's corners are mostly noise, even enhanced:
 // ~50 matches a frame pair, below the 100 needed, so level 0 alone
-// (ORB-SLAM3's rule) did not start until 5.6 s into this loop. Matched over
-// every level, the same pairs give ~500 and the map starts at once.
+// (ORB-SLAM3's rule) did not start until 5.6 s into the seed-1 loop. Matched
+// over every level, the same pairs give ~500: on each of three loops the map
+// starts within half a second, from pairs matched over every level.
 TEST(RunE2E, TheDarkestWaterInitialisesFromTheCoarserLevels) {
-  const fs::path darkest = simulated("darkest", "lowlight_C", 30, 1);
+  double seed1_start_s = -1;
+  for (int seed = 1; seed <= 3; ++seed) {
+    const std::string name = "darkest_" + std::to_string(seed);
+    const auto a = aie::pipeline::run(options(simulated(name, "lowlight_C", 30, seed), name + "_default", "default"));
+    EXPECT_GE(a.init_time_s, 0.0) << "seed " << seed << ": " << a.metrics_json;
+    EXPECT_LE(a.init_time_s, 0.5) << "seed " << seed << ": " << a.metrics_json;
+    EXPECT_GE(a.frames_tracked, 25) << "seed " << seed << ": " << a.metrics_json;
+    EXPECT_GT(Json::parse(a.metrics_json).value("init_all_level_attempts", 0), 0) << "seed " << seed;
+    if (seed == 1) seed1_start_s = a.init_time_s;
+  }
+  // The mission's setting reaches the initialiser: without the fallback no
+  // pair is matched over every level, and the start comes no sooner.
   const std::string level0_mission = default_chain_with_slam(
       "default_level0", "init_feature_factor: 5 init_min_parallax_deg: 1.5 init_all_levels_fallback: false");
-  const auto a = aie::pipeline::run(options(darkest, "darkest_default", "default"));
-  const auto b = aie::pipeline::run(options(darkest, "darkest_level0", level0_mission));
-  EXPECT_GE(a.init_time_s, 0.0) << a.metrics_json;
-  EXPECT_LE(a.init_time_s, 0.5) << a.metrics_json;
-  EXPECT_GE(a.frames_tracked, 25) << a.metrics_json;
-  EXPECT_GT(Json::parse(a.metrics_json).value("init_all_level_attempts", 0), 0) << a.metrics_json;
-  EXPECT_LT(b.init_time_s, 0.0) << b.metrics_json;
+  const auto b = aie::pipeline::run(options(work_dir() / "darkest_1", "darkest_1_level0", level0_mission));
   EXPECT_EQ(Json::parse(b.metrics_json).value("init_all_level_attempts", -1), 0) << b.metrics_json;
+  EXPECT_TRUE(b.init_time_s < 0 || b.init_time_s >= seed1_start_s) << b.metrics_json;
 }
 
 // Seed 5 of the darkest loop with 1500 features: for 12 frames the

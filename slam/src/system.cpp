@@ -1,5 +1,6 @@
 #include "aie/slam/system.hpp"
 
+#include <atomic>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
@@ -81,7 +82,7 @@ struct System::Impl {
   Tracking tracking;
   uint64_t next_frame_id = 0;
   double last_timestamp = -1e300;
-  int final_ba_skipped_maps = 0;
+  std::atomic<int> final_ba_skipped_maps{0};  // written by shutdown(), read by stats() from any thread
   bool shut_down = false;
 };
 
@@ -207,7 +208,7 @@ Stats System::stats() const {
     st.keyframes_culled += map->keyframes_culled;
     st.map_points_culled += map->points_culled;
   }
-  st.maps = static_cast<int>(impl_->atlas.maps().size());
+  st.maps = static_cast<int>(impl_->atlas.map_count());
   st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
   st.final_ba_skipped_maps = impl_->final_ba_skipped_maps;
   st.step_times_ms = impl_->times.totals();

@@ -111,9 +111,25 @@ void Map::clear() {
 }
 
 std::shared_ptr<Map> Atlas::create_map() {
+  MutexLock lock(mutex_);
   active_ = std::make_shared<Map>(next_map_id_++);
   maps_.push_back(active_);
   return active_;
+}
+
+std::shared_ptr<Map> Atlas::active_map() const {
+  MutexLock lock(mutex_);
+  return active_;
+}
+
+std::vector<std::shared_ptr<Map>> Atlas::maps() const {
+  MutexLock lock(mutex_);
+  return maps_;
+}
+
+size_t Atlas::map_count() const {
+  MutexLock lock(mutex_);
+  return maps_.size();
 }
 
 }  // namespace aie::slam

@@ -52,7 +52,7 @@ LocalMapping::~LocalMapping() { stop(); }
 void LocalMapping::start_thread() {
   if (!threaded_ || thread_.joinable()) return;
   {
-    std::lock_guard<std::mutex> lock(queue_mutex_);
+    MutexLock lock(queue_mutex_);
     thread_running_ = true;
   }
   thread_ = std::thread([this] { run(); });
@@ -60,7 +60,7 @@ void LocalMapping::start_thread() {
 
 void LocalMapping::insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes) {
   {
-    std::lock_guard<std::mutex> lock(queue_mutex_);
+    MutexLock lock(queue_mutex_);
     for (const auto& keyframe : keyframes) queue_.push_back({map, keyframe});
     abort_ba_ = true;  // under the lock, so that the job's own pop() cannot clear it afterwards
   }
@@ -68,24 +68,25 @@ void LocalMapping::insert(const std::shared_ptr<Map>& map, std::initializer_list
 }
 
 bool LocalMapping::idle() const {
-  std::lock_guard<std::mutex> lock(queue_mutex_);
+  MutexLock lock(queue_mutex_);
   return queue_.empty() && !busy_.load();
 }
 
 size_t LocalMapping::queued() const {
-  std::lock_guard<std::mutex> lock(queue_mutex_);
+  MutexLock lock(queue_mutex_);
   return queue_.size();
 }
 
 void LocalMapping::wait_until_idle() {
   if (!threaded_) return;
-  std::unique_lock<std::mutex> lock(queue_mutex_);
-  idle_cv_.wait(lock, [this] { return (queue_.empty() && !busy_.load()) || !thread_running_; });
+  MutexLock lock(queue_mutex_);
+  while (!((queue_.empty() && !busy_.load()) || !thread_running_)) idle_cv_.wait(lock);
 }
 
 bool LocalMapping::pop(Job& job, bool wait) {
-  std::unique_lock<std::mutex> lock(queue_mutex_);
-  if (wait) queue_cv_.wait(lock, [this] { return !queue_.empty() || stop_requested_; });
+  MutexLock lock(queue_mutex_);
+  if (wait)
+    while (queue_.empty() && !stop_requested_) queue_cv_.wait(lock);
   if (queue_.empty()) return false;  // nothing queued (waiting: stop requested and everything done)
   job = queue_.front();
   queue_.pop_front();
@@ -99,7 +100,7 @@ bool LocalMapping::pop(Job& job, bool wait) {
 void LocalMapping::finish_job() {
   bool now_idle;
   {
-    std::lock_guard<std::mutex> lock(queue_mutex_);
+    MutexLock lock(queue_mutex_);
     busy_ = false;
     now_idle = queue_.empty();
   }
@@ -121,7 +122,7 @@ void LocalMapping::run() {
     finish_job();
   }
   {
-    std::lock_guard<std::mutex> lock(queue_mutex_);
+    MutexLock lock(queue_mutex_);
     thread_running_ = false;
   }
   idle_cv_.notify_all();
@@ -129,7 +130,7 @@ void LocalMapping::run() {
 
 void LocalMapping::stop() {
   {
-    std::lock_guard<std::mutex> lock(queue_mutex_);
+    MutexLock lock(queue_mutex_);
     stop_requested_ = true;
   }
   queue_cv_.notify_all();

@@ -117,7 +117,7 @@ TrackResult Tracking::track(Frame frame) {
       start_new_map();
     }
   }
-  recorder_.count_frame(frame.timestamp, before, result.state, static_cast<int>(atlas_.maps().size()));
+  recorder_.count_frame(frame.timestamp, before, result.state, static_cast<int>(atlas_.map_count()));
   return result;
 }
 

@@ -7,7 +7,7 @@ namespace aie::slam {
 size_t TrajectoryRecorder::add_untracked(double timestamp) {
   FrameRecord r;
   r.timestamp = timestamp;
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   records_.push_back(r);
   return records_.size() - 1;
 }
@@ -20,14 +20,14 @@ size_t TrajectoryRecorder::add_tracked(double timestamp, std::shared_ptr<Map> ma
   r.map = std::move(map);
   r.reference = std::move(reference);
   r.T_c_ref = T_c_ref;
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   records_.push_back(r);
   return records_.size() - 1;
 }
 
 void TrajectoryRecorder::set_tracked(size_t record, std::shared_ptr<Map> map, std::shared_ptr<KeyFrame> reference,
                                      const Eigen::Isometry3d& T_c_ref, bool posed_after_init) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   FrameRecord& r = records_.at(record);
   if (r.tracked) throw std::logic_error("TrajectoryRecorder::set_tracked: the record is tracked already");
   r.tracked = true;
@@ -40,7 +40,7 @@ void TrajectoryRecorder::set_tracked(size_t record, std::shared_ptr<Map> map, st
 }
 
 void TrajectoryRecorder::count_frame(double timestamp, TrackingState before, TrackingState after, int maps) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   const double dt = last_counted_timestamp_ ? timestamp - *last_counted_timestamp_ : 0.0;
   last_counted_timestamp_ = timestamp;
   ++stats_.frames;
@@ -56,29 +56,29 @@ void TrajectoryRecorder::count_frame(double timestamp, TrackingState before, Tra
 }
 
 void TrajectoryRecorder::count_init_failure(InitFailure reason) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   ++stats_.init_failures[to_string(reason)];
 }
 
 void TrajectoryRecorder::count_all_level_attempt() {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   ++stats_.init_all_level_attempts;
 }
 
 void TrajectoryRecorder::count_initialisation(double timestamp, double min_parallax_deg) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   if (stats_.init_time_s >= 0 || records_.empty()) return;
   stats_.init_time_s = timestamp - records_.front().timestamp;
   stats_.init_min_parallax_deg = min_parallax_deg;
 }
 
 std::vector<TrajectoryRecorder::FrameRecord> TrajectoryRecorder::records() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   return records_;
 }
 
 Stats TrajectoryRecorder::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  MutexLock lock(mutex_);
   return stats_;
 }
 

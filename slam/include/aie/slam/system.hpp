@@ -55,6 +55,10 @@ struct FrameInfo {
   bool enhanced = false;
 };
 
+// track() and shutdown() come from one thread, the caller's (tracking runs on
+// it). trajectory(), keyframe_trajectory(), map_points() and stats() may come
+// from any thread, also while track() runs: they take the locks of what they
+// read.
 class System {
  public:
   // Throws std::invalid_argument for a camera or configuration that cannot work.

@@ -3,28 +3,29 @@
 
 #include <chrono>
 #include <map>
-#include <mutex>
 #include <string>
+
+#include "aie/slam/thread_annotations.hpp"
 
 namespace aie::slam {
 
 class StepTimes {
  public:
-  void add(const std::string& step, double ms) {
-    std::lock_guard<std::mutex> lock(mutex_);
+  void add(const std::string& step, double ms) AIE_EXCLUDES(mutex_) {
+    MutexLock lock(mutex_);
     auto& e = totals_[step];
     e.first += ms;
     ++e.second;
   }
   // step -> (total ms, calls)
-  std::map<std::string, std::pair<double, int>> totals() const {
-    std::lock_guard<std::mutex> lock(mutex_);
+  std::map<std::string, std::pair<double, int>> totals() const AIE_EXCLUDES(mutex_) {
+    MutexLock lock(mutex_);
     return totals_;
   }
 
  private:
-  mutable std::mutex mutex_;
-  std::map<std::string, std::pair<double, int>> totals_;
+  mutable Mutex mutex_;
+  std::map<std::string, std::pair<double, int>> totals_ AIE_GUARDED_BY(mutex_);
 };
 
 class ScopedStep {

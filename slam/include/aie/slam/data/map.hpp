@@ -57,21 +57,26 @@ class Map {
   std::map<uint64_t, std::shared_ptr<MapPoint>> points_ AIE_GUARDED_BY(map_data);
 };
 
+// Tracking creates the maps; the System readers list them from any thread,
+// so the list has a lock of its own (a leaf: nothing is locked under it).
 class Atlas {
  public:
   // Starts a new map and makes it the active one.
-  std::shared_ptr<Map> create_map();
-  std::shared_ptr<Map> active_map() const { return active_; }
-  const std::vector<std::shared_ptr<Map>>& maps() const { return maps_; }
+  std::shared_ptr<Map> create_map() AIE_EXCLUDES(mutex_);
+  std::shared_ptr<Map> active_map() const AIE_EXCLUDES(mutex_);
+  // A copy, in the order of creation.
+  std::vector<std::shared_ptr<Map>> maps() const AIE_EXCLUDES(mutex_);
+  size_t map_count() const AIE_EXCLUDES(mutex_);
   // Ids are per session (not global) so that two systems in one process are
   // each deterministic.
   uint64_t next_keyframe_id() { return next_keyframe_id_++; }
   uint64_t next_point_id() { return next_point_id_++; }
 
  private:
-  std::vector<std::shared_ptr<Map>> maps_;
-  std::shared_ptr<Map> active_;
-  uint64_t next_map_id_ = 0;
+  mutable Mutex mutex_;
+  std::vector<std::shared_ptr<Map>> maps_ AIE_GUARDED_BY(mutex_);
+  std::shared_ptr<Map> active_ AIE_GUARDED_BY(mutex_);
+  uint64_t next_map_id_ AIE_GUARDED_BY(mutex_) = 0;
   std::atomic<uint64_t> next_keyframe_id_{0}, next_point_id_{0};  // tracking and local mapping both create
 };
 

@@ -10,12 +10,12 @@
 #include <initializer_list>
 #include <list>
 #include <memory>
-#include <mutex>
 #include <thread>
 #include <vector>
 
 #include "aie/slam/config.hpp"
 #include "aie/slam/data/map_lock.hpp"
+#include "aie/slam/thread_annotations.hpp"
 #include "aie/slam/timing.hpp"
 
 namespace aie::slam {
@@ -52,24 +52,25 @@ class LocalMapping {
   LocalMapping(const Config& config, Atlas& atlas, StepTimes& times);
   ~LocalMapping();  // stop()
 
-  void start_thread();  // no-op in synchronous mode
+  void start_thread() AIE_EXCLUDES(queue_mutex_);  // no-op in synchronous mode
   // Queues keyframes (already in `map`, observations registered), in order and
   // at once: the initial pair must not have the first one's BA cut short by
   // the second's arrival.
-  void insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes);
+  void insert(const std::shared_ptr<Map>& map, std::initializer_list<std::shared_ptr<KeyFrame>> keyframes)
+      AIE_EXCLUDES(queue_mutex_);
   // Synchronous mode: processes everything queued, in order.
-  void process_pending() AIE_EXCLUDES(map_data);
+  void process_pending() AIE_EXCLUDES(map_data, queue_mutex_);
   // True when nothing is queued or being processed.
-  bool idle() const;
-  size_t queued() const;
+  bool idle() const AIE_EXCLUDES(queue_mutex_);
+  size_t queued() const AIE_EXCLUDES(queue_mutex_);
   // Blocks until idle() (returns at once in synchronous mode). The caller must
   // not hold the map mutex: local mapping needs it to finish.
-  void wait_until_idle() AIE_EXCLUDES(map_data);
+  void wait_until_idle() AIE_EXCLUDES(map_data, queue_mutex_);
   // Threaded mode: cuts the running local BA short (tracking wants to insert a
   // keyframe). Inserting a keyframe does the same.
   void interrupt_ba() { abort_ba_ = true; }
   // Processes what is queued, then joins the thread. Idempotent.
-  void stop() AIE_EXCLUDES(map_data);
+  void stop() AIE_EXCLUDES(map_data, queue_mutex_);
 
   int keyframes_processed() const { return processed_.load(); }
   int local_ba_aborted() const { return ba_aborted_.load(); }
@@ -79,9 +80,10 @@ class LocalMapping {
     std::shared_ptr<Map> map;
     std::shared_ptr<KeyFrame> keyframe;
   };
-  void run() AIE_EXCLUDES(map_data);
-  bool pop(Job& job, bool wait);  // takes the next job; false: none (and, waiting, stop requested)
-  void finish_job();              // clears busy_, wakes wait_until_idle()
+  void run() AIE_EXCLUDES(map_data, queue_mutex_);
+  // Takes the next job; false: none (and, waiting, stop requested).
+  bool pop(Job& job, bool wait) AIE_EXCLUDES(queue_mutex_);
+  void finish_job() AIE_EXCLUDES(queue_mutex_);  // clears busy_, wakes wait_until_idle()
   void process(const Job& job) AIE_EXCLUDES(map_data);
   void cull_recent_points(Map& map, const KeyFrame& keyframe) AIE_REQUIRES(map_data);
   void create_new_points(Map& map, KeyFrame& keyframe) AIE_EXCLUDES(map_data);
@@ -93,12 +95,14 @@ class LocalMapping {
   Atlas& atlas_;
   StepTimes& times_;
   bool threaded_;
-  mutable std::mutex queue_mutex_;
-  std::condition_variable queue_cv_;
-  std::condition_variable idle_cv_;  // signalled when a job ends with the queue empty
-  std::deque<Job> queue_;
-  bool stop_requested_ = false;
-  bool thread_running_ = false;  // under queue_mutex_; wait_until_idle() must not outlive the thread
+  // Taken under the map mutex (tracking inserts and asks how busy local
+  // mapping is while it holds the map), never the other way round.
+  mutable Mutex queue_mutex_;
+  std::condition_variable_any queue_cv_;
+  std::condition_variable_any idle_cv_;  // signalled when a job ends with the queue empty
+  std::deque<Job> queue_ AIE_GUARDED_BY(queue_mutex_);
+  bool stop_requested_ AIE_GUARDED_BY(queue_mutex_) = false;
+  bool thread_running_ AIE_GUARDED_BY(queue_mutex_) = false;  // wait_until_idle() must not outlive the thread
   std::atomic<bool> busy_{false};
   std::atomic<bool> abort_ba_{false};
   std::atomic<int> ba_aborted_{0};

@@ -7,11 +7,11 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <vector>
 
 #include "aie/slam/system.hpp"
+#include "aie/slam/thread_annotations.hpp"
 #include "aie/slam/types.hpp"
 
 namespace aie::slam {
@@ -53,10 +53,10 @@ class TrajectoryRecorder {
   Stats stats() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::vector<FrameRecord> records_;
-  Stats stats_;
-  std::optional<double> last_counted_timestamp_;
+  mutable Mutex mutex_;
+  std::vector<FrameRecord> records_ AIE_GUARDED_BY(mutex_);
+  Stats stats_ AIE_GUARDED_BY(mutex_);
+  std::optional<double> last_counted_timestamp_ AIE_GUARDED_BY(mutex_);
 };
 
 }  // namespace aie::slam

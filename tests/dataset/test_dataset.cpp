@@ -218,3 +218,71 @@ TEST(Dataset, SaysWhichFileTheCameraCameFrom) {
   EXPECT_FALSE(plain->camera().has_value());
   EXPECT_EQ(plain->camera_path(), "");
 }
+
+namespace {
+
+namespace bfs = boost::filesystem;
+
+// A copy of a fixture folder with one of its files replaced by `text`;
+// removed with the test process.
+struct EditedCopy {
+  bfs::path dir = bfs::temp_directory_path() / bfs::unique_path("aie-dataset-%%%%-%%%%");
+  EditedCopy(const std::string& fixture, const std::string& file, const std::string& text) {
+    bfs::create_directories(dir);
+    for (bfs::recursive_directory_iterator it(kData + fixture), end; it != end; ++it) {
+      const bfs::path to = dir / bfs::relative(it->path(), kData + fixture);
+      if (bfs::is_directory(it->path()))
+        bfs::create_directories(to);
+      else
+        bfs::copy_file(it->path(), to);
+    }
+    std::ofstream((dir / file).string(), std::ios::trunc) << text;
+  }
+  ~EditedCopy() {
+    boost::system::error_code ec;
+    bfs::remove_all(dir, ec);
+  }
+};
+
+}  // namespace
+
+// A repeated timestamp would stop the SLAM frames later without saying where:
+// the loader refuses it, naming the index file, the line and the earlier line.
+TEST(Dataset, RepeatedOrDecreasingTimestampsAreRefusedWithFileAndLine) {
+  const EditedCopy tum("tum_small", "rgb.txt",
+                       "# timestamp filename\n0.000000 rgb/000000.png\n0.050000 rgb/000001.png\n"
+                       "0.050000 rgb/000002.png\n0.150000 rgb/000003.png\n");
+  std::string e = open_error(tum.dir.string());
+  EXPECT_NE(e.find("rgb.txt:4: timestamp 0.050000 repeats the previous frame's (line 3)"), std::string::npos) << e;
+
+  const EditedCopy euroc("euroc_small", "mav0/cam0/data.csv",
+                         "#timestamp [ns],filename\n1403636580763555580,1403636580763555580.png\n"
+                         "1403636580863555580,1403636580763555581.png\n"
+                         "1403636580813555580,1403636580763555582.png\n");
+  e = open_error(euroc.dir.string());
+  EXPECT_NE(e.find("data.csv:4: timestamp 1403636580813555580 is before the previous frame's (line 3)"),
+            std::string::npos)
+      << e;
+}
+
+// With the camera's size given, a first frame of another size is a bad frame
+// like any later one, instead of the size the others are held to.
+TEST(Dataset, EveryFrameTheFirstIncludedIsCheckedAgainstTheCamerasSize) {
+  const EditedCopy tum("tum_small", "rgb.txt",
+                       "0.000000 rgb/small.png\n0.050000 rgb/000001.png\n0.100000 rgb/000002.png\n");
+  cv::imwrite((tum.dir / "rgb" / "small.png").string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar::all(80)));
+  std::vector<FrameIssue> seen;
+  auto r = open_sequence(tum.dir.string(), quiet_options(&seen));
+  r->expect_frame_size(64, 48, "camera.yaml");
+  const auto frames = read_all(*r);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].index, 1);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].index, 0);
+  EXPECT_NE(seen[0].reason.find("the frame is 32x24 but camera.yaml calibrates 64x48"), std::string::npos)
+      << seen[0].reason;
+
+  // Without it, the first frame sets the size and the right-sized ones are refused.
+  seen.clear();
+  EXPECT_EQ(read_all(*open_sequence(tum.dir.string(), quiet_options(&seen))).size(), 1u);
+}

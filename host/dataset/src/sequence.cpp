@@ -87,12 +87,8 @@ class ListReader : public SequenceReader {
         report({index, e.path, "not a readable image (corrupt or unsupported)"});
         continue;
       }
-      if (first_size_.area() == 0) first_size_ = img.size();
-      if (img.size() != first_size_) {
-        std::ostringstream msg;
-        msg << "size " << img.cols << "x" << img.rows << " differs from the sequence's " << first_size_.width << "x"
-            << first_size_.height;
-        report({index, e.path, msg.str()});
+      if (const std::string problem = size_problem(img); !problem.empty()) {
+        report({index, e.path, problem});
         continue;
       }
       frame.image = img;
@@ -107,7 +103,6 @@ class ListReader : public SequenceReader {
  private:
   std::vector<Entry> entries_;
   size_t cursor_ = 0;
-  cv::Size first_size_;
 };
 
 class VideoReader : public SequenceReader {
@@ -126,7 +121,13 @@ class VideoReader : public SequenceReader {
   size_t size() const override { return count_; }
   bool next(Frame& frame) override {
     cv::Mat img;
-    if (!cap_.read(img) || img.empty()) return false;
+    while (true) {
+      if (!cap_.read(img) || img.empty()) return false;
+      const std::string problem = size_problem(img);
+      if (problem.empty()) break;
+      report({index_, path_ + "#" + std::to_string(index_), problem});
+      ++index_;
+    }
     if (options_.imread_flags == cv::IMREAD_GRAYSCALE && img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
     frame.image = img;
     frame.index = index_;
@@ -148,6 +149,7 @@ std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions&
   if (!f) fail(list.string(), "cannot be opened");
   std::vector<Entry> entries;
   std::string line;
+  int previous_line = 0;
   for (int no = 1; std::getline(f, line); ++no) {
     const size_t p = line.find_first_not_of(" \t\r");
     if (p == std::string::npos || line[p] == '#') continue;
@@ -156,8 +158,12 @@ std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions&
     double t;
     if (!(in >> ts >> file) || !parse_double(ts, t))
       fail(list.string() + ":" + std::to_string(no), "expected 'timestamp filename', got '" + line + "'");
-    if (!entries.empty() && t < entries.back().timestamp)
-      fail(list.string() + ":" + std::to_string(no), "timestamp " + ts + " is before the previous one");
+    // The SLAM needs increasing times: a repeated one would stop the run frames later.
+    if (!entries.empty() && t <= entries.back().timestamp)
+      fail(list.string() + ":" + std::to_string(no),
+           "timestamp " + ts + (t == entries.back().timestamp ? " repeats" : " is before") + " the previous frame's (line " +
+               std::to_string(previous_line) + ")");
+    previous_line = no;
     entries.push_back({t, (dir / file).string()});
   }
   if (entries.empty()) fail(list.string(), "lists no frames");
@@ -186,6 +192,7 @@ std::unique_ptr<SequenceReader> open_euroc(const fs::path& root, const OpenOptio
   if (!f) fail(csv.string(), "cannot be opened");
   std::vector<Entry> entries;
   std::string line;
+  int previous_line = 0;
   for (int no = 1; std::getline(f, line); ++no) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const size_t p = line.find_first_not_of(" \t");
@@ -197,8 +204,11 @@ std::unique_ptr<SequenceReader> open_euroc(const fs::path& root, const OpenOptio
     std::string file = line.substr(comma + 1);
     file.erase(0, file.find_first_not_of(" \t"));
     const double t = ns * 1e-9;
-    if (!entries.empty() && t < entries.back().timestamp)
-      fail(csv.string() + ":" + std::to_string(no), "timestamp is before the previous one");
+    if (!entries.empty() && t <= entries.back().timestamp)
+      fail(csv.string() + ":" + std::to_string(no),
+           "timestamp " + line.substr(p, comma - p) + (t == entries.back().timestamp ? " repeats" : " is before") +
+               " the previous frame's (line " + std::to_string(previous_line) + ")");
+    previous_line = no;
     entries.push_back({t, (cam_dir / "data" / file).string()});
   }
   if (entries.empty()) fail(csv.string(), "lists no frames");
@@ -257,6 +267,24 @@ Format parse_format(const std::string& n) {
 eval::Trajectory SequenceReader::groundtruth() const {
   if (groundtruth_path_.empty()) throw std::runtime_error(path_ + ": the sequence has no ground truth");
   return eval::read_trajectory(groundtruth_path_);
+}
+
+void SequenceReader::expect_frame_size(int width, int height, const std::string& reference) {
+  expected_size_ = cv::Size(width, height);
+  size_reference_ = reference;
+}
+
+std::string SequenceReader::size_problem(const cv::Mat& image) {
+  if (expected_size_.area() == 0) expected_size_ = image.size();
+  if (image.size() == expected_size_) return "";
+  std::ostringstream msg;
+  if (size_reference_.empty())
+    msg << "size " << image.cols << "x" << image.rows << " differs from the sequence's " << expected_size_.width
+        << "x" << expected_size_.height;
+  else
+    msg << "the frame is " << image.cols << "x" << image.rows << " but " << size_reference_ << " calibrates "
+        << expected_size_.width << "x" << expected_size_.height;
+  return msg.str();
 }
 
 void SequenceReader::report(const FrameIssue& issue) {

@@ -68,11 +68,19 @@ class SequenceReader {
   // The file camera() was read from; empty without one.
   const std::string& camera_path() const { return camera_path_; }
 
+  // Every frame from now on, the first included, must be width x height, the
+  // size the camera in `reference` (a file) calibrates: a frame of another
+  // size is a bad frame, reported and skipped like a corrupt one. Without
+  // this, the first readable frame's size is the one the others must have.
+  void expect_frame_size(int width, int height, const std::string& reference);
+
  protected:
   SequenceReader(Format format, std::string path, const OpenOptions& options)
       : format_(format), path_(std::move(path)), options_(options) {}
   // Records a bad frame; throws if bad frames are fatal.
   void report(const FrameIssue& issue);
+  // Empty when the image has the size frames must have, else why not.
+  std::string size_problem(const cv::Mat& image);
 
   Format format_;
   std::string path_;
@@ -82,12 +90,15 @@ class SequenceReader {
   std::string groundtruth_path_;
   std::optional<camera::PinholeCamera> camera_;
   std::string camera_path_;
+  cv::Size expected_size_;       // 0 x 0 until known
+  std::string size_reference_;   // the camera file; empty: the first frame
 };
 
 // Opens a sequence, detecting the format (unless options.format says it):
 // a folder with rgb.txt -> TUM; with mav0/ (or cam0/data.csv, or data.csv +
 // data/) -> EuRoC; a folder of images -> image folder; a file -> video.
-// Throws std::runtime_error naming the path (and line) for anything unusable.
+// Throws std::runtime_error naming the path (and line) for anything unusable,
+// timestamps that do not increase from one frame to the next included.
 std::unique_ptr<SequenceReader> open_sequence(const std::string& path, const OpenOptions& options = {});
 
 // The image files (png, jpg, jpeg, bmp, tif, tiff, ppm, pgm; any case) of a

@@ -143,6 +143,78 @@ TEST(CameraYaml, ErrorsNameTheFileAndTheKey) {
 
 namespace {
 
+// load_camera_yaml's error for a 640x480 calibration with `keys` appended
+// (later keys win in OpenCV's YAML reader); empty when it loads.
+std::string calibration_error(const std::string& keys) {
+  const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_calibration.yaml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(("%YAML:1.0\nCamera.width: 640\nCamera.height: 480\nCamera.fps: 20\n" + keys).c_str(), f);
+    std::fclose(f);
+  }
+  std::string error;
+  try {
+    aie::camera::load_camera_yaml(path);
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+  }
+  std::remove(path.c_str());
+  return error;
+}
+
+const std::string kIntrinsics = "Camera.fy: 500.0\nCamera.cx: 320.0\nCamera.cy: 240.0\n";
+
+}  // namespace
+
+// A calibration no lens can have is refused naming the key and the value,
+// before a run spends any time on it.
+TEST(CameraYaml, ACalibrationThatCannotBeACameraIsRefused) {
+  EXPECT_EQ(calibration_error("Camera.fx: 500.0\n" + kIntrinsics), "");
+  std::string e = calibration_error("Camera.fx: -500.0\n" + kIntrinsics);
+  EXPECT_NE(e.find("'Camera.fx' is -500: it must be > 0"), std::string::npos) << e;
+  e = calibration_error("Camera.fx: 500.0\nCamera.fy: 500.0\nCamera.cx: -1e9\nCamera.cy: 240.0\n");
+  EXPECT_NE(e.find("'Camera.cx' is -1e+09: the principal point must lie within [-640, 1280]"), std::string::npos)
+      << e;
+  e = calibration_error("Camera.fx: 500.0\nCamera.fy: 500.0\nCamera.cx: 320.0\nCamera.cy: 3000\n");
+  EXPECT_NE(e.find("'Camera.cy' is 3000"), std::string::npos) << e;
+  // Barrel distortion k1 = -1 turns back at a normalised radius of 0.58, which
+  // lands 0.38 from the centre, inside the image's 0.8 corner.
+  e = calibration_error("Camera.fx: 500.0\n" + kIntrinsics + "Camera.k1: -1.0\n");
+  EXPECT_NE(e.find("the radial distortion folds back 192"), std::string::npos) << e;
+  EXPECT_NE(e.find("'Camera.k1'"), std::string::npos) << e;
+}
+
+// The real lenses of the fixtures and the paper load without a warning; what
+// is possible but unlikely is warned about, one sentence each.
+TEST(CameraYaml, AnImplausibleCalibrationIsWarnedAbout) {
+  for (const char* f : {"orbslam3_old.yaml", "orbslam3_v1.yaml"})
+    EXPECT_TRUE(aie::camera::calibration_warnings(aie::camera::load_camera_yaml(kFixtures + f)).empty()) << f;
+  EXPECT_TRUE(aie::camera::calibration_warnings(aie::camera::paper_camera(true)).empty());
+  EXPECT_LT(aie::camera::distortion_fold_radius_px(aie::camera::paper_camera(true)), 0);
+
+  PinholeCamera c = aie::camera::paper_camera(false);
+  c.k1 = 1e6;  // pincushion so strong that the corner's ray is 1% of its radius
+  auto w = aie::camera::calibration_warnings(c);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("the radial distortion (k1 1e+06"), std::string::npos) << w[0];
+
+  c = aie::camera::paper_camera(false);
+  c.fy = 2.0 * c.fx;
+  c.cx = 40;
+  w = aie::camera::calibration_warnings(c);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_NE(w[0].find("far from the image centre"), std::string::npos) << w[0];
+  EXPECT_NE(w[1].find("the focal lengths differ"), std::string::npos) << w[1];
+
+  c = aie::camera::paper_camera(false);
+  c.fx = c.fy = 50;  // 162 degrees across 640 pixels
+  w = aie::camera::calibration_warnings(c);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("field of view"), std::string::npos) << w[0];
+}
+
+namespace {
+
 std::string settings_error_of(const std::string& yaml_tail) {
   const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_bad_settings.yaml";
   {

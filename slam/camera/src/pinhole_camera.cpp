@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -42,26 +43,108 @@ Eigen::Matrix2d distort_jacobian(const PinholeCamera& c, const Eigen::Vector2d& 
   return J;
 }
 
-// Reads the first present key of `keys`; throws naming all of them when none is present.
+// Reads the first present key of `keys` (its name into *used); throws naming
+// all of them when none is present.
 double require_number(const cv::FileStorage& fs, const std::string& path,
-                      std::initializer_list<const char*> keys) {
+                      std::initializer_list<const char*> keys, std::string* used = nullptr) {
   double value = 0;
   for (const char* k : keys)
-    if (read_number(fs, path, k, value)) return value;
+    if (read_number(fs, path, k, value)) {
+      if (used) *used = k;
+      return value;
+    }
   std::string names;
   for (const char* k : keys) names += (names.empty() ? "" : "' or '") + std::string(k);
   throw std::runtime_error("camera calibration " + path + ": missing key '" + names + "'");
 }
 
 double optional_number(const cv::FileStorage& fs, const std::string& path,
-                       std::initializer_list<const char*> keys, double fallback) {
+                       std::initializer_list<const char*> keys, double fallback, std::string* used = nullptr) {
   double value = 0;
   for (const char* k : keys)
-    if (read_number(fs, path, k, value)) return value;
+    if (read_number(fs, path, k, value)) {
+      if (used) *used = k;
+      return value;
+    }
+  if (used) *used = *keys.begin();
   return fallback;
 }
 
+// The largest distance of an image corner from the principal point, in
+// normalised (distorted) coordinates.
+double corner_radius(const PinholeCamera& c) {
+  double r = 0;
+  for (const double u : {0.0, static_cast<double>(c.width)})
+    for (const double v : {0.0, static_cast<double>(c.height)})
+      r = std::max(r, std::hypot((u - c.cx) / c.fx, (v - c.cy) / c.fy));
+  return r;
+}
+
+// The undistorted radius whose distorted radius is `distorted`, for a
+// distortion that does not fold before it; NaN when none up to a 100-wide
+// normalised radius (beyond any pinhole field of view).
+double undistorted_radius(const PinholeCamera& c, double distorted) {
+  auto radial = [&](double r) {
+    const double r2 = r * r;
+    return r * (1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3)));
+  };
+  double lo = 0, hi = distorted;
+  while (radial(hi) < distorted) {
+    if (hi > 100) return NAN;
+    lo = hi;
+    hi *= 2;
+  }
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (radial(mid) < distorted ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
+
+double distortion_fold_radius_px(const PinholeCamera& c) {
+  if (c.k1 == 0 && c.k2 == 0 && c.k3 == 0) return -1;
+  // d/dr of r (1 + k1 r^2 + k2 r^4 + k3 r^6): zero where two radii begin to
+  // map to one; followed outwards until the distorted radius passes the corner.
+  const double corner = corner_radius(c);
+  const double step = corner / 20000.0;
+  for (double r = 0;; r += step) {
+    const double r2 = r * r;
+    const double distorted = r * (1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3)));
+    if (distorted >= corner) return -1;
+    if (1.0 + r2 * (3.0 * c.k1 + r2 * (5.0 * c.k2 + r2 * 7.0 * c.k3)) <= 0.0)
+      return distorted * std::min(c.fx, c.fy);
+    if (r > 100 * corner + 100) return -1;  // creeping towards the corner without folding
+  }
+}
+
+std::vector<std::string> calibration_warnings(const PinholeCamera& c) {
+  std::vector<std::string> w;
+  auto text = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  if (std::abs(c.cx - 0.5 * c.width) > 0.2 * c.width || std::abs(c.cy - 0.5 * c.height) > 0.2 * c.height)
+    w.push_back("the principal point (" + text(c.cx) + ", " + text(c.cy) + ") is far from the image centre (" +
+                text(0.5 * c.width) + ", " + text(0.5 * c.height) + ")");
+  if (c.fx > 1.25 * c.fy || c.fy > 1.25 * c.fx)
+    w.push_back("the focal lengths differ by more than 25% (fx " + text(c.fx) + ", fy " + text(c.fy) + ")");
+  const double fov_deg = 2.0 * std::atan(0.5 * c.width / c.fx) * 180.0 / M_PI;
+  if (fov_deg < 5.0 || fov_deg > 150.0)
+    w.push_back("the horizontal field of view is " + text(fov_deg) + " degrees (fx " + text(c.fx) + " for " +
+                std::to_string(c.width) + " pixels)");
+  if (c.k1 != 0 || c.k2 != 0 || c.k3 != 0) {
+    const double corner = corner_radius(c);
+    const double undistorted = undistorted_radius(c, corner);
+    if (!std::isfinite(undistorted) || undistorted < 0.5 * corner || undistorted > 2.0 * corner)
+      w.push_back("the radial distortion (k1 " + text(c.k1) + ", k2 " + text(c.k2) + ", k3 " + text(c.k3) +
+                  ") moves the image's corner from " + text(corner) + " to " + text(undistorted) +
+                  " (normalised radius)");
+  }
+  return w;
+}
 
 bool PinholeCamera::has_distortion() const {
   return k1 != 0.0 || k2 != 0.0 || p1 != 0.0 || p2 != 0.0 || k3 != 0.0;
@@ -117,15 +200,16 @@ PinholeCamera load_camera_yaml(const std::string& path) {
                                "'; only PinHole is supported");
   }
   PinholeCamera c;
-  c.fx = require_number(fs, path, {"Camera1.fx", "Camera.fx"});
-  c.fy = require_number(fs, path, {"Camera1.fy", "Camera.fy"});
-  c.cx = require_number(fs, path, {"Camera1.cx", "Camera.cx"});
-  c.cy = require_number(fs, path, {"Camera1.cy", "Camera.cy"});
-  c.k1 = optional_number(fs, path, {"Camera1.k1", "Camera.k1"}, 0.0);
-  c.k2 = optional_number(fs, path, {"Camera1.k2", "Camera.k2"}, 0.0);
+  std::string fx_key, fy_key, cx_key, cy_key, k1_key, k2_key, k3_key;
+  c.fx = require_number(fs, path, {"Camera1.fx", "Camera.fx"}, &fx_key);
+  c.fy = require_number(fs, path, {"Camera1.fy", "Camera.fy"}, &fy_key);
+  c.cx = require_number(fs, path, {"Camera1.cx", "Camera.cx"}, &cx_key);
+  c.cy = require_number(fs, path, {"Camera1.cy", "Camera.cy"}, &cy_key);
+  c.k1 = optional_number(fs, path, {"Camera1.k1", "Camera.k1"}, 0.0, &k1_key);
+  c.k2 = optional_number(fs, path, {"Camera1.k2", "Camera.k2"}, 0.0, &k2_key);
   c.p1 = optional_number(fs, path, {"Camera1.p1", "Camera.p1"}, 0.0);
   c.p2 = optional_number(fs, path, {"Camera1.p2", "Camera.p2"}, 0.0);
-  c.k3 = optional_number(fs, path, {"Camera1.k3", "Camera.k3"}, 0.0);
+  c.k3 = optional_number(fs, path, {"Camera1.k3", "Camera.k3"}, 0.0, &k3_key);
   const double w = require_number(fs, path, {"Camera.width"});
   const double h = require_number(fs, path, {"Camera.height"});
   c.fps = require_number(fs, path, {"Camera.fps"});
@@ -135,9 +219,30 @@ PinholeCamera load_camera_yaml(const std::string& path) {
                              " must be positive integers");
   c.width = static_cast<int>(w);
   c.height = static_cast<int>(h);
-  if (c.fx <= 0) throw std::runtime_error(where(path, "fx") + " must be > 0");
-  if (c.fy <= 0) throw std::runtime_error(where(path, "fy") + " must be > 0");
+  auto number = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  if (c.fx <= 0) throw std::runtime_error(where(path, fx_key) + " is " + number(c.fx) + ": it must be > 0");
+  if (c.fy <= 0) throw std::runtime_error(where(path, fy_key) + " is " + number(c.fy) + ": it must be > 0");
   if (c.fps <= 0) throw std::runtime_error(where(path, "Camera.fps") + " must be > 0");
+  // Within an image size of the image: a principal point farther out is no lens's.
+  if (c.cx < -c.width || c.cx > 2.0 * c.width)
+    throw std::runtime_error(where(path, cx_key) + " is " + number(c.cx) + ": the principal point must lie within [" +
+                             number(-c.width) + ", " + number(2.0 * c.width) + "] for an image " +
+                             std::to_string(c.width) + " wide");
+  if (c.cy < -c.height || c.cy > 2.0 * c.height)
+    throw std::runtime_error(where(path, cy_key) + " is " + number(c.cy) + ": the principal point must lie within [" +
+                             number(-c.height) + ", " + number(2.0 * c.height) + "] for an image " +
+                             std::to_string(c.height) + " high");
+  const double fold = distortion_fold_radius_px(c);
+  if (fold >= 0)
+    throw std::runtime_error("camera calibration " + path + ": keys '" + k1_key + "', '" + k2_key + "', '" + k3_key +
+                             "' (" + number(c.k1) + ", " + number(c.k2) + ", " + number(c.k3) +
+                             "): the radial distortion folds back " + number(fold) +
+                             " pixels from the principal point, inside the image, where two points of the scene "
+                             "would meet in one pixel");
   return c;
 }
 

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace aie::camera {
 
@@ -28,8 +29,23 @@ struct PinholeCamera {
 
 // Reads ORB-SLAM3 calibration YAML: the old keys (Camera.fx, Camera.k1, ...) and
 // the v1.0 keys (Camera1.fx, Camera1.k1, Camera.width, ...). Throws
-// std::runtime_error naming the file and the missing or bad key.
+// std::runtime_error naming the file and the missing or bad key, and for a
+// calibration that cannot be a camera: a focal length that is not positive,
+// a principal point more than an image size outside the image, or a radial
+// distortion that folds back inside the image (two radii map to one, so the
+// image cannot be undistorted).
 PinholeCamera load_camera_yaml(const std::string& path);
+
+// The radius, in pixels from the principal point, at which the radial
+// distortion folds back (its derivative reaches zero) before it reaches the
+// image's farthest corner; negative when it does not fold inside the image.
+double distortion_fold_radius_px(const PinholeCamera& cam);
+
+// What is possible but unlikely for a real camera, one sentence each: a
+// principal point far from the centre, very unequal focal lengths, a field
+// of view under 5 or over 150 degrees, a distortion that moves the image's
+// corner to under half or over twice its radius.
+std::vector<std::string> calibration_warnings(const PinholeCamera& cam);
 // Writes ORB-SLAM3 v1.0 style YAML (File.version "1.0", Camera.type PinHole).
 // Throws std::runtime_error when the file cannot be written.
 void save_camera_yaml(const PinholeCamera& cam, const std::string& path);

@@ -132,6 +132,26 @@ TEST(Eval, RpeMeasuresAKnownDrift) {
   EXPECT_EQ(r10.rpe_trans.count, 19u);
 }
 
+// A delta longer than the trajectory leaves no pair: an RPE of 0 would read
+// as a perfect one, so evaluate refuses, saying the delta and the span.
+TEST(Eval, RpeWithoutAPairIsAnError) {
+  const Trajectory gt = make_groundtruth(30);  // 1 s, 29 frames apart
+  EvalOptions o;
+  o.align = Alignment::none;
+  o.rpe_delta = 29;
+  EXPECT_EQ(evaluate(gt, gt, o).rpe_trans.count, 1u);
+  for (const DeltaUnit unit : {DeltaUnit::frames, DeltaUnit::seconds, DeltaUnit::meters}) {
+    o.rpe_unit = unit;
+    o.rpe_delta = 40;
+    try {
+      const EvalResult r = evaluate(gt, gt, o);
+      ADD_FAILURE() << "an RPE over " << r.rpe_trans.count << " pairs was reported";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("no pose pair for the RPE: its delta 40"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Eval, ScaleDriftMeasuresAShrinkingEstimate) {
   const Trajectory gt = make_groundtruth(600);
   // A similarity of the truth keeps its scale: no drift, however it is scaled.

@@ -189,6 +189,23 @@ EvalResult evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptio
       }
     }
   }
+  // No pair means no RPE: 0 would read as a perfect one.
+  if (ids.size() < 2) {
+    double span = static_cast<double>(n - 1);
+    const char* unit = " frames";
+    if (o.rpe_unit == DeltaUnit::meters) {
+      span = 0;
+      for (size_t k = 1; k < n; ++k) span += (P[k].translation() - P[k - 1].translation()).norm();
+      unit = " m";
+    } else if (o.rpe_unit == DeltaUnit::seconds) {
+      span = r.times[n - 1] - r.times[0];
+      unit = " s";
+    }
+    std::ostringstream msg;
+    msg << "evaluate: no pose pair for the RPE: its delta " << o.rpe_delta << unit << " is longer than the " << span
+        << unit << " the " << n << " matched poses span; give a smaller delta (--rpe-delta)";
+    throw std::invalid_argument(msg.str());
+  }
   std::vector<double> rpe_t, rpe_r;
   for (size_t k = 0; k + 1 < ids.size(); ++k) {
     const size_t i = ids[k], j = ids[k + 1];

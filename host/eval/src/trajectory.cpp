@@ -92,14 +92,23 @@ Trajectory read_tum(const std::string& path) {
   return tr;
 }
 
-void write_tum(const Trajectory& tr, const std::string& path) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("trajectory " + path + ": cannot be written");
+void write_tum(const Trajectory& tr, std::ostream& f) {
+  const auto flags = f.flags();
+  const auto precision = f.precision();
   f << "# timestamp tx ty tz qx qy qz qw\n" << std::fixed;
   for (const StampedPose& p : tr.poses) {
     f << std::setprecision(6) << p.timestamp << std::setprecision(9) << ' ' << p.t.x() << ' ' << p.t.y() << ' '
       << p.t.z() << ' ' << p.q.x() << ' ' << p.q.y() << ' ' << p.q.z() << ' ' << p.q.w() << '\n';
   }
+  f.flags(flags);
+  f.precision(precision);
+}
+
+void write_tum(const Trajectory& tr, const std::string& path) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("trajectory " + path + ": cannot be written");
+  write_tum(tr, f);
+  f.close();
   if (!f) throw std::runtime_error("trajectory " + path + ": write failed");
 }
 

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,7 @@ struct Trajectory {
 // non-finite number, a zero quaternion or timestamps out of order.
 Trajectory read_tum(const std::string& path);
 void write_tum(const Trajectory& trajectory, const std::string& path);
+void write_tum(const Trajectory& trajectory, std::ostream& out);
 
 // KITTI odometry format: 12 numbers per line (3x4 [R|t] row-major). KITTI has
 // no timestamps: they come from `times_path` (one per line) when given, else

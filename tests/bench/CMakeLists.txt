@@ -7,3 +7,20 @@ if(TARGET benchmark::benchmark)
   add_test(NAME bench_enhance COMMAND bench_enhance --benchmark_min_time=0.01)
   set_tests_properties(bench_enhance PROPERTIES LABELS bench)
 endif()
+
+# bench_pipeline: the front end's time per frame (classifier + assessment +
+# plan + enhancers) of a candidate mission or model against a baseline, run
+# interleaved in one process, as a ratio, with the peak RSS. CI runs it on a
+# few simulated frames (label bench).
+add_executable(bench_pipeline bench_pipeline.cpp)
+target_link_libraries(bench_pipeline PRIVATE aie_host_core Boost::program_options opencv_imgcodecs opencv_videoio)
+if(TARGET aie_sim)
+  target_link_libraries(bench_pipeline PRIVATE aie_sim)
+  target_compile_definitions(bench_pipeline PRIVATE AIE_HAVE_SIM)
+endif()
+add_dependencies(bench_pipeline fusion clahe_sub dcp_uti)
+if(TARGET aquavisnet)
+  add_dependencies(bench_pipeline aquavisnet)
+endif()
+add_test(NAME bench_pipeline COMMAND bench_pipeline --frames 4 --rounds 1)
+set_tests_properties(bench_pipeline PROPERTIES LABELS bench)

@@ -94,6 +94,8 @@ cv::dnn::Net load_checked(const fs::path& path) {
 
 class AquaVisNet : public aie::sdk::Classifier {
  public:
+  // It counts frames (every_n) and smooths its label over them.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATEFUL_IN_ORDER; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     return {
         aie::sdk::text_param("model", "", {},

@@ -13,6 +13,8 @@ using aie::sdk::number_param;
 
 class SubClaheEnhancer : public aie::sdk::Enhancer {
  public:
+  // Each frame on its own; scratch buffers only: instances may run per branch.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     const char* beta_doc =
         "%s channel's beta in N_c = N_a + beta (u_x u_y - N_a): 0 flat tile histogram, 1 no "

@@ -17,6 +17,8 @@ constexpr int kMinSide = 8;
 
 class DcpUtiEnhancer : public aie::sdk::Enhancer {
  public:
+  // Each frame on its own (the processor keeps buffers, not results): instances may run per branch.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     return {
         integer_param("patch_size", 15, 3, 51, "side of the dark-channel patch Omega", "px"),

@@ -8,6 +8,8 @@ using aie::sdk::number_param;
 
 class FusionPlugin : public aie::sdk::Fusion {
  public:
+  // The plan depends on this frame's assessment alone.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     const aie::fusion::StrategyConfig d;
     return {

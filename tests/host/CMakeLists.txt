@@ -4,6 +4,9 @@ foreach(f test_invert test_classifier test_fusion)
   aie_add_plugin(${f} OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR} SOURCES fixtures/${f}.cpp)
   target_link_libraries(${f} PRIVATE ${OpenCV_LIBS})
 endforeach()
+aie_add_plugin(test_invert_stateless OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR} SOURCES fixtures/test_invert.cpp)
+target_link_libraries(test_invert_stateless PRIVATE ${OpenCV_LIBS})
+target_compile_definitions(test_invert_stateless PRIVATE TEST_INVERT_STATELESS TEST_INVERT_NAME="test_invert_stateless")
 foreach(f wrong_abi no_entry unresolved)
   add_library(fixture_${f} MODULE fixtures/${f}.c)
   target_include_directories(fixture_${f} PRIVATE ${PROJECT_SOURCE_DIR}/plugin-api/include)
@@ -11,8 +14,35 @@ foreach(f wrong_abi no_entry unresolved)
     LIBRARY_OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/broken)
 endforeach()
 
+# Hand-built tables (fixtures/abi_table.c), in abi/ so that only the tests
+# that name them load them: fixture name, header directory, definitions.
+set(AIE_ABI_FIXTURES)
+function(aie_abi_fixture name include_dir)
+  add_library(fixture_${name} MODULE fixtures/abi_table.c)
+  target_include_directories(fixture_${name} PRIVATE ${include_dir})
+  target_compile_definitions(fixture_${name} PRIVATE FIXTURE_NAME="${name}" ${ARGN})
+  set_target_properties(fixture_${name} PROPERTIES PREFIX "" OUTPUT_NAME ${name}
+    LIBRARY_OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/abi)
+  set(AIE_ABI_FIXTURES ${AIE_ABI_FIXTURES} fixture_${name} PARENT_SCOPE)
+endfunction()
+set(api ${PROJECT_SOURCE_DIR}/plugin-api/include)
+# Built against the frozen copy of the first published header.
+aie_abi_fixture(abi_1_0 ${PROJECT_SOURCE_DIR}/tests/plugin_api/abi_1_0)
+aie_abi_fixture(abi_future_minor ${api} FIXTURE_FUTURE_MINOR)
+aie_abi_fixture(abi_small_table ${api} "FIXTURE_STRUCT_SIZE=(AIE_PLUGIN_SIZE_1_0 - 8)")
+aie_abi_fixture(abi_unknown_flag ${api} FIXTURE_FLAGS=0x80u)
+aie_abi_fixture(abi_contradictory_flags ${api} "FIXTURE_FLAGS=(AIE_FLAG_STATELESS|AIE_FLAG_STATEFUL_IN_ORDER)")
+aie_abi_fixture(abi_parallel_not_stateless ${api} FIXTURE_FLAGS=AIE_FLAG_PARALLEL_SAFE)
+aie_abi_fixture(abi_resizes_output ${api} FIXTURE_BAD_OUTPUT=1)
+aie_abi_fixture(abi_repoints_output ${api} FIXTURE_BAD_OUTPUT=2)
+add_library(fixture_throws_raw MODULE fixtures/throws_raw.cpp)
+target_include_directories(fixture_throws_raw PRIVATE ${api})
+set_target_properties(fixture_throws_raw PROPERTIES PREFIX "" OUTPUT_NAME throws_raw
+  LIBRARY_OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/abi)
+
 aie_add_test(test_host
-  SOURCES test_plugin_loading.cpp test_mission.cpp test_chain.cpp
+  SOURCES test_plugin_loading.cpp test_mission.cpp test_chain.cpp test_abi.cpp
   LIBS aie_host_core)
 target_compile_definitions(test_host PRIVATE AIE_FIXTURE_DIR="${AIE_FIXTURE_DIR}")
-add_dependencies(test_host test_invert test_classifier test_fusion fixture_wrong_abi fixture_no_entry fixture_unresolved)
+add_dependencies(test_host test_invert test_invert_stateless test_classifier test_fusion fixture_wrong_abi fixture_no_entry fixture_unresolved
+  ${AIE_ABI_FIXTURES} fixture_throws_raw)

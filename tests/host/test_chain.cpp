@@ -134,3 +134,125 @@ TEST(FuseBranches, MaxContrastPrefersTheDetailedBranch) {
   const cv::Mat only_second = fuse_branches({flat, detailed}, {0.0, 1.0}, aie::v1::WEIGHTED_AVERAGE);
   EXPECT_EQ(cv::norm(only_second, detailed, cv::NORM_INF), 0.0);
 }
+
+namespace {
+
+double metric(const StepReport& step, const std::string& name) {
+  for (const auto& v : step.metrics.values())
+    if (v.name() == name) return v.value();
+  ADD_FAILURE() << step.plugin << " reports no metric " << name;
+  return -1;
+}
+
+Mission parallel_mission(const std::string& enhancer) {
+  return parse_mission("classifier { plugin: \"test_classifier\" }\n"
+                       "fusion { plugin: \"test_fusion\" params { name: \"parallel\" flag: true }"
+                       " params { name: \"enhancer\" text: \"" + enhancer + "\" } }\n"
+                       "enhancers { plugin: \"" + enhancer + "\" }\n",
+                       "parallel.pbtxt");
+}
+
+}  // namespace
+
+TEST(EnhancementChain, AStatelessEnhancerGetsAnInstancePerBranch) {
+  auto reg = fixtures();
+  auto m = parallel_mission("test_invert_stateless");
+  validate_mission(m, reg);
+  EnhancementChain chain(m, reg);
+  const cv::Mat dark = textured(30, 10);
+  for (int frame = 0; frame < 3; ++frame) {
+    auto r = chain.process(dark, frame, 0.05 * frame);
+    ASSERT_FALSE(r.failed) << r.error;
+    ASSERT_EQ(r.steps.size(), 2u);
+    // Two instances, each called once per frame.
+    EXPECT_EQ(metric(r.steps[0], "calls"), frame + 1);
+    EXPECT_EQ(metric(r.steps[1], "calls"), frame + 1);
+  }
+}
+
+TEST(EnhancementChain, AStatefulEnhancerKeepsOneInstanceThatSeesEveryCallInOrder) {
+  auto reg = fixtures();
+  auto m = parallel_mission("test_invert");  // declares no flags: run as stateful
+  validate_mission(m, reg);
+  EnhancementChain chain(m, reg);
+  const cv::Mat dark = textured(30, 10);
+  for (int frame = 0; frame < 3; ++frame) {
+    auto r = chain.process(dark, frame, 0.05 * frame);
+    ASSERT_FALSE(r.failed) << r.error;
+    ASSERT_EQ(r.steps.size(), 2u);
+    // One instance; the two branches call it one after the other, in branch order.
+    EXPECT_EQ(metric(r.steps[0], "calls"), 2 * frame + 1);
+    EXPECT_EQ(metric(r.steps[1], "calls"), 2 * frame + 2);
+    EXPECT_EQ(metric(r.steps[1], "frame_index"), frame);
+    // The fused result is the one of separate instances: inverted and untouched, averaged.
+    cv::Scalar mean, sd;
+    cv::meanStdDev(r.image, mean, sd);
+    EXPECT_NEAR(mean[0], 127.5, 0.6);
+  }
+}
+
+TEST(EnhancementChain, EveryCallGetsItsFrameAndTheRun) {
+  auto reg = fixtures();
+  auto m = parse_mission("enhancers { plugin: \"test_invert\" }\n"
+                         "fixed_plan { stages { step { plugin: \"test_invert\" } } }\n",
+                         "f.pbtxt");
+  EnhancementChain chain(m, reg);
+  const cv::Mat in = textured(100, 20);
+  auto r0 = chain.process(in, 7, 0.35);
+  auto r1 = chain.process(in, 8, 0.40);
+  ASSERT_FALSE(r0.failed || r1.failed) << r0.error << r1.error;
+  EXPECT_EQ(metric(r0.steps[0], "frame_known"), 1.0);
+  EXPECT_EQ(metric(r0.steps[0], "frame_index"), 7.0);
+  EXPECT_DOUBLE_EQ(metric(r0.steps[0], "timestamp"), 0.35);
+  EXPECT_EQ(metric(r1.steps[0], "frame_index"), 8.0);
+  EXPECT_DOUBLE_EQ(metric(r1.steps[0], "timestamp"), 0.40);
+  const double run = metric(r0.steps[0], "run_id");
+  EXPECT_NE(run, 0.0);
+  EXPECT_EQ(metric(r1.steps[0], "run_id"), run);
+  EXPECT_EQ(static_cast<double>(chain.run_id()), run);
+  EXPECT_EQ(metric(r0.steps[0], "host_abi_minor"), AIE_ABI_MINOR);
+
+  // A frame index that goes back is a new run, never an earlier frame of this one.
+  auto again = chain.process(in, 0, 0.0);
+  EXPECT_NE(metric(again.steps[0], "run_id"), run);
+  // Another chain is another run.
+  EnhancementChain other(m, reg);
+  EXPECT_NE(other.run_id(), chain.run_id());
+  EnhancementChain::Options given;
+  given.run_id = 42;
+  EnhancementChain named(m, reg, given);
+  EXPECT_EQ(metric(named.process(in, 0, 0.0).steps[0], "run_id"), 42.0);
+}
+
+TEST(EnhancementChain, UnderStrictAFailureNamesTheFrameAndThePlugin) {
+  auto reg = fixtures();
+  auto m = adaptive_mission("", "params { name: \"throw_after\" integer: 0 }");
+  EnhancementChain strict(m, reg, EnhancementChain::Options{true});
+  try {
+    strict.process(textured(30, 10), 5, 0.25);
+    FAIL() << "strict chain passed a failed frame";
+  } catch (const PluginError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("frame 5: plugin 'test_invert': enhance failed"), std::string::npos) << msg;
+  }
+}
+
+TEST(PluginHostServices, APluginLogsIntoTheHostsLogAtItsLevel) {
+  auto reg = fixtures();
+  auto m = parse_mission("enhancers { plugin: \"test_invert\" params { name: \"log_calls\" flag: true } }\n"
+                         "fixed_plan { stages { step { plugin: \"test_invert\" } } }\n",
+                         "log.pbtxt");
+  std::vector<std::string> lines;
+  set_plugin_log_sink([&](int32_t level, const std::string& plugin, const std::string& line) {
+    lines.push_back(std::to_string(level) + " " + plugin + ": " + line);
+  });
+  EnhancementChain chain(m, reg);
+  ASSERT_TRUE(set_plugin_log_level("info"));
+  chain.process(textured(100, 20), 3, 0.1);
+  ASSERT_TRUE(set_plugin_log_level("warn"));  // the default: info lines are dropped
+  chain.process(textured(100, 20), 4, 0.2);
+  EXPECT_FALSE(set_plugin_log_level("loud"));
+  set_plugin_log_sink({});
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0], std::to_string(AIE_LOG_INFO) + " test_invert: call 1 on frame 3");
+}

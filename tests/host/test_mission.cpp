@@ -72,7 +72,7 @@ TEST(Mission, OutOfRangeOrUnknownParameterIsRefusedBeforeAnyFrame) {
   EXPECT_NE(msg.find("m.pbtxt:3:3: test_invert: parameter 'amount' = 3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("'amount' = 3 is outside its range [0, 1]"), std::string::npos) << msg;
   msg = error_of("enhancers {\n  plugin: \"test_invert\"\n  params { name: \"gain\" number: 3 }\n}\n", &reg);
-  EXPECT_NE(msg.find("unknown parameter 'gain' (known: amount, throw_after)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("unknown parameter 'gain' (known: amount, log_calls, throw_after)"), std::string::npos) << msg;
   msg = error_of("enhancers {\n  plugin: \"test_invert\"\n  params { name: \"amount\" text: \"lots\" }\n}\n", &reg);
   EXPECT_NE(msg.find("wants a number"), std::string::npos) << msg;
 }

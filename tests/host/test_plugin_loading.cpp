@@ -52,7 +52,7 @@ TEST(PluginLibrary, LoadsAGoodPluginAndReadsItsDescriptor) {
   EXPECT_EQ(lib->kind(), AIE_KIND_ENHANCER);
   EXPECT_EQ(lib->descriptor().version(), "1.0.0");
   EXPECT_EQ(lib->descriptor().abi_version(), AIE_ABI_VERSION);
-  ASSERT_EQ(lib->descriptor().params_size(), 2);
+  ASSERT_EQ(lib->descriptor().params_size(), 3);
   EXPECT_EQ(lib->descriptor().params(0).name(), "amount");
   EXPECT_DOUBLE_EQ(lib->descriptor().params(0).max(), 1.0);
 }
@@ -224,7 +224,7 @@ TEST(PluginRegistry, UnknownPluginListsThoseAvailable) {
   } catch (const PluginError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("plugin 'sharpen' not found"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("available: test_classifier, test_fusion, test_invert"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("available: test_classifier, test_fusion, test_invert, test_invert_stateless"), std::string::npos) << msg;
   }
   try {
     reg.get("aquavisnet");
@@ -234,11 +234,12 @@ TEST(PluginRegistry, UnknownPluginListsThoseAvailable) {
   }
 }
 
-TEST(PluginRegistry, TwoPluginsOfOneNameAreRefused) {
-  TempDir a, b;
+// Two files of one folder declaring one name: neither is the obvious one.
+TEST(PluginRegistry, TwoPluginsOfOneNameInOneFolderAreRefused) {
+  TempDir a;
   fs::copy_file(fixture("test_invert.so"), a.file("test_invert.so"));
-  fs::copy_file(fixture("test_invert.so"), b.file("renamed.so"));
-  auto reg = PluginRegistry::discover({{a.path.string(), b.path.string()}, false, false});
+  fs::copy_file(fixture("test_invert.so"), a.file("renamed.so"));
+  auto reg = PluginRegistry::discover({{a.path.string()}, false, false});
   EXPECT_FALSE(reg.contains("test_invert"));
   try {
     reg.get("test_invert");
@@ -247,8 +248,25 @@ TEST(PluginRegistry, TwoPluginsOfOneNameAreRefused) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("ambiguous"), std::string::npos) << msg;
     EXPECT_NE(msg.find(a.file("test_invert.so")), std::string::npos) << msg;
-    EXPECT_NE(msg.find(b.file("renamed.so")), std::string::npos) << msg;
+    EXPECT_NE(msg.find(a.file("renamed.so")), std::string::npos) << msg;
   }
+}
+
+// --plugin-path is searched before the built-in folders: its copy of a plugin
+// is the one used, and the later copy is set aside as shadowed, not ambiguous.
+TEST(PluginRegistry, AnEarlierSearchEntryShadowsALaterCopy) {
+  TempDir a, b;
+  fs::copy_file(fixture("test_invert.so"), a.file("mine.so"));
+  fs::copy_file(fixture("test_invert.so"), b.file("test_invert.so"));
+  auto reg = PluginRegistry::discover({{a.path.string(), b.path.string()}, false, false});
+  ASSERT_TRUE(reg.contains("test_invert"));
+  EXPECT_EQ(reg.get("test_invert")->path(), fs::canonical(a.file("mine.so")).string());
+  ASSERT_EQ(reg.rejections().size(), 1u);
+  EXPECT_EQ(reg.rejections()[0].path, fs::canonical(b.file("test_invert.so")).string());
+  EXPECT_NE(reg.rejections()[0].reason.find("shadowed by plugin 'test_invert' in " +
+                                            fs::canonical(a.file("mine.so")).string()),
+            std::string::npos)
+      << reg.rejections()[0].reason;
 }
 
 TEST(PluginRegistry, AKindThatDoesNotFitTheSlotIsRefused) {

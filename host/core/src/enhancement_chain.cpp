@@ -1,5 +1,6 @@
 #include "aie/host/enhancement_chain.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <future>
 
@@ -14,6 +15,13 @@ namespace {
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Run ids are this process's run numbers: distinct for every chain, and the
+// same from one deterministic run to the next.
+uint64_t next_run_id() {
+  static std::atomic<uint64_t> last{0};
+  return ++last;
 }
 
 std::string describe_steps(const google::protobuf::RepeatedPtrField<aie::v1::Step>& steps) {
@@ -84,6 +92,7 @@ cv::Mat fuse_branches(const std::vector<cv::Mat>& images, const std::vector<doub
 
 EnhancementChain::EnhancementChain(const Mission& mission, const PluginRegistry& registry, Options options)
     : options_(options), registry_(registry) {
+  frame_.run_id = options_.run_id != 0 ? options_.run_id : next_run_id();
   const auto& c = mission.config;
   for (const auto& e : c.enhancers()) base_params_[e.plugin()] = aie::sdk::to_param_set(e.params());
   if (c.has_classifier())
@@ -98,6 +107,16 @@ EnhancementChain::EnhancementChain(const Mission& mission, const PluginRegistry&
 }
 
 EnhancementChain::~EnhancementChain() = default;
+
+int EnhancementChain::slot_of(const std::string& plugin, int branch) const {
+  if (base_params_.count(plugin) == 0) return branch;  // enhancer() refuses it, naming the mission
+  const auto lib = registry_.get(plugin, AIE_KIND_ENHANCER, "enhancer");
+  // One instance for a stateful plugin: per-branch instances would each see
+  // only the frames whose plan used their branch. A parallel-safe one needs
+  // no more than one either.
+  if (!lib->stateless() || (lib->flags() & AIE_FLAG_PARALLEL_SAFE)) return 0;
+  return branch;
+}
 
 Enhancer& EnhancementChain::enhancer(const std::string& plugin, int slot) {
   auto key = std::make_pair(plugin, slot);
@@ -115,7 +134,7 @@ void EnhancementChain::run_step(const aie::v1::Step& step, int slot, const cv::M
   const auto t0 = std::chrono::steady_clock::now();
   report.plugin = step.plugin();
   report.overrides = aie::sdk::to_param_set(step.params());
-  report.metrics = enhancer(step.plugin(), slot).enhance(in, out, report.overrides);
+  report.metrics = enhancer(step.plugin(), slot).enhance(in, out, report.overrides, &frame_);
   report.ms = ms_since(t0);
 }
 
@@ -133,23 +152,38 @@ cv::Mat EnhancementChain::run_plan(const aie::v1::EnhancementPlan& plan, const c
       const auto& group = stage.parallel();
       const int nb = group.branches_size();
       // Instances must exist before threads start (the map is not thread-safe).
-      for (int b = 0; b < nb; ++b)
-        for (const auto& st : group.branches(b).steps()) enhancer(st.plugin(), b);
+      // An instance that two branches share, unless it is parallel-safe,
+      // makes the group run its branches in order on this thread.
+      std::vector<std::vector<int>> slots(nb);
+      std::map<std::pair<std::string, int>, int> used_by;  // instance -> first branch using it
+      bool shared = false;
+      for (int b = 0; b < nb; ++b) {
+        for (const auto& st : group.branches(b).steps()) {
+          const int slot = slot_of(st.plugin(), b);
+          slots[b].push_back(slot);
+          enhancer(st.plugin(), slot);
+          const auto key = std::make_pair(st.plugin(), slot);
+          const auto first = used_by.emplace(key, b).first->second;
+          const bool concurrent_ok = (registry_.get(st.plugin())->flags() & AIE_FLAG_PARALLEL_SAFE) != 0;
+          shared = shared || (first != b && !concurrent_ok);
+        }
+      }
       std::vector<cv::Mat> outs(nb);
       std::vector<std::vector<StepReport>> reports(nb);
       auto run_branch = [&](int b) {
         cv::Mat x = cur;
-        for (const auto& st : group.branches(b).steps()) {
+        for (int i = 0; i < group.branches(b).steps_size(); ++i) {
           cv::Mat y;
           StepReport rep;
-          run_step(st, b, x, y, rep);
+          run_step(group.branches(b).steps(i), slots[b][i], x, y, rep);
           reports[b].push_back(rep);
           x = y;
         }
         outs[b] = x;
       };
       std::vector<std::future<void>> futures;
-      for (int b = 1; b < nb; ++b) futures.push_back(std::async(std::launch::async, run_branch, b));
+      const auto policy = shared ? std::launch::deferred : std::launch::async;
+      for (int b = 1; b < nb; ++b) futures.push_back(std::async(policy, run_branch, b));
       std::exception_ptr first_error;
       try {
         run_branch(0);
@@ -190,10 +224,14 @@ FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index,
     throw PluginError("frame " + std::to_string(index) + ": only 8-bit gray, BGR or BGRA frames are supported");
   }
   r.image = bgr;
+  if (any_frame_ && index <= frame_.index) frame_.run_id = next_run_id();
+  any_frame_ = true;
+  frame_.index = index;
+  frame_.timestamp = timestamp;
   try {
     if (classifier_) {
       auto t0 = std::chrono::steady_clock::now();
-      r.classification = classifier_->classify(bgr);
+      r.classification = classifier_->classify(bgr, &frame_);
       r.label = r.classification.label();
       r.classify_ms = ms_since(t0);
 
@@ -211,7 +249,7 @@ FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index,
       r.assess_ms = ms_since(t0);
 
       t0 = std::chrono::steady_clock::now();
-      r.plan = fusion_->plan(a);
+      r.plan = fusion_->plan(a, &frame_);
       r.plan_ms = ms_since(t0);
     } else {
       r.plan = fixed_plan_;
@@ -221,7 +259,7 @@ FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index,
     r.image = run_plan(r.plan, bgr, r);
     r.enhance_ms = ms_since(t0);
   } catch (const std::exception& e) {
-    if (options_.strict) throw;
+    if (options_.strict) throw PluginError("frame " + std::to_string(index) + ": " + e.what());
     r.failed = true;
     r.error = e.what();
     r.image = bgr;

@@ -2,10 +2,15 @@
 
 #include <dlfcn.h>
 
+#include <chrono>
 #include <fstream>
+#include <iostream>
+#include <mutex>
 
 #include <boost/dll/shared_library_load_mode.hpp>
 #include <boost/filesystem.hpp>
+
+#include "aie/sdk/abi.hpp"
 
 namespace aie::host {
 
@@ -14,8 +19,8 @@ const char* kind_name(aie_plugin_kind kind) {
     case AIE_KIND_CLASSIFIER: return "classifier";
     case AIE_KIND_ENHANCER: return "enhancer";
     case AIE_KIND_FUSION: return "fusion";
+    default: return "unknown";
   }
-  return "unknown";
 }
 
 std::string a_kind(aie_plugin_kind kind) {
@@ -28,6 +33,52 @@ const char* kind_name(aie::v1::PluginKind kind) {
 
 namespace {
 
+// The plugin log: one level and one sink for every plugin, behind one lock
+// (plugins of parallel branches log from several threads).
+struct PluginLog {
+  std::mutex mutex;
+  int32_t level = AIE_LOG_WARN;  // AIE_LOG_ERROR + 1 is off
+  PluginLogSink sink;
+};
+
+PluginLog& plugin_log() {
+  static PluginLog log;
+  return log;
+}
+
+const char* level_name(int32_t level) {
+  switch (level) {
+    case AIE_LOG_TRACE: return "trace";
+    case AIE_LOG_DEBUG: return "debug";
+    case AIE_LOG_INFO: return "info";
+    case AIE_LOG_WARN: return "warn";
+    case AIE_LOG_ERROR: return "error";
+    default: return "?";
+  }
+}
+
+void log_from_plugin(void* host_data, int32_t level, const char* message) {
+  const auto* lib = static_cast<const PluginLibrary*>(host_data);
+  if (lib == nullptr || message == nullptr) return;
+  // A level past error is an error: a plugin's bad level must not hide its line.
+  if (level < AIE_LOG_TRACE) level = AIE_LOG_TRACE;
+  if (level > AIE_LOG_ERROR) level = AIE_LOG_ERROR;
+  PluginLog& log = plugin_log();
+  std::lock_guard<std::mutex> lock(log.mutex);
+  if (level < log.level) return;
+  if (log.sink) {
+    log.sink(level, lib->name(), message);
+  } else {
+    std::cerr << "[plugin " << lib->name() << "] " << level_name(level) << ": " << message << '\n';
+  }
+}
+
+uint64_t monotonic_ns(void*) {
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+          .count());
+}
+
 // ELF files start with 0x7f 'E' 'L' 'F'; anything else is refused before
 // dlopen, whose messages for text files are cryptic.
 bool looks_like_elf(const std::string& path) {
@@ -38,6 +89,29 @@ bool looks_like_elf(const std::string& path) {
 }
 
 }  // namespace
+
+bool set_plugin_log_level(const std::string& level) {
+  static const std::pair<const char*, int32_t> levels[] = {
+      {"trace", AIE_LOG_TRACE}, {"debug", AIE_LOG_DEBUG}, {"info", AIE_LOG_INFO},
+      {"warn", AIE_LOG_WARN},   {"error", AIE_LOG_ERROR}, {"off", AIE_LOG_ERROR + 1}};
+  for (const auto& [name, value] : levels) {
+    if (level != name) continue;
+    PluginLog& log = plugin_log();
+    std::lock_guard<std::mutex> lock(log.mutex);
+    log.level = value;
+    return true;
+  }
+  return false;
+}
+
+void set_plugin_log_sink(PluginLogSink sink) {
+  PluginLog& log = plugin_log();
+  std::lock_guard<std::mutex> lock(log.mutex);
+  log.sink = std::move(sink);
+}
+
+uint32_t PluginLibrary::flags() const { return aie::sdk::effective_flags(table_.flags); }
+bool PluginLibrary::stateless() const { return aie::sdk::is_stateless(table_.flags); }
 
 std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::string& path) {
   namespace fs = boost::filesystem;
@@ -65,25 +139,9 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::string& path
     throw PluginError(path + ": not an AIE plugin: no '" AIE_PLUGIN_ENTRY_SYMBOL "' symbol");
 
   auto entry = lib->library_.get<const aie_plugin*(uint32_t)>(AIE_PLUGIN_ENTRY_SYMBOL);
-  const aie_plugin* t = entry(AIE_ABI_VERSION);
-  if (t == nullptr)
-    throw PluginError(path + ": plugin refused to serve host ABI version " + std::to_string(AIE_ABI_VERSION));
-  if (t->abi_version != AIE_ABI_VERSION)
-    throw PluginError(path + ": plugin ABI version " + std::to_string(t->abi_version) +
-                      ", this host speaks ABI version " + std::to_string(AIE_ABI_VERSION) +
-                      "; rebuild the plugin against this plugin-api");
-  if (t->struct_size < sizeof(aie_plugin))
-    throw PluginError(path + ": plugin table is " + std::to_string(t->struct_size) + " bytes, ABI " +
-                      std::to_string(AIE_ABI_VERSION) + " needs " + std::to_string(sizeof(aie_plugin)));
-  if (t->kind != AIE_KIND_CLASSIFIER && t->kind != AIE_KIND_ENHANCER && t->kind != AIE_KIND_FUSION)
-    throw PluginError(path + ": plugin declares unknown kind " + std::to_string(static_cast<int>(t->kind)));
-  if (t->name == nullptr || t->name[0] == '\0') throw PluginError(path + ": plugin has no name");
-  if (!t->describe || !t->create || !t->destroy || !t->last_error)
-    throw PluginError(path + ": plugin table lacks describe/create/destroy/last_error");
-  const bool has_call = (t->kind == AIE_KIND_CLASSIFIER && t->classify) ||
-                        (t->kind == AIE_KIND_ENHANCER && t->enhance) || (t->kind == AIE_KIND_FUSION && t->plan);
-  if (!has_call)
-    throw PluginError(path + ": " + kind_name(t->kind) + " plugin '" + t->name + "' lacks its processing function");
+  const std::string refused = aie::sdk::read_table(entry(AIE_ABI_VERSION), lib->table_);
+  if (!refused.empty()) throw PluginError(path + ": " + refused);
+  const aie_plugin* t = &lib->table_;
 
   aie_blob blob{nullptr, 0};
   if (t->describe(&blob) != AIE_OK || !lib->descriptor_.ParseFromArray(blob.data, static_cast<int>(blob.size)))
@@ -94,7 +152,13 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::string& path
   lib->descriptor_.set_kind(static_cast<aie::v1::PluginKind>(t->kind));
   if (lib->descriptor_.version().empty() && t->version) lib->descriptor_.set_version(t->version);
   if (lib->descriptor_.description().empty() && t->description) lib->descriptor_.set_description(t->description);
-  lib->table_ = t;
+  auto& services = lib->services_;
+  services.struct_size = sizeof(aie_host_services);
+  services.abi_major = AIE_ABI_MAJOR;
+  services.abi_minor = AIE_ABI_MINOR;
+  services.host_data = lib.get();
+  services.log = &log_from_plugin;
+  services.monotonic_ns = &monotonic_ns;
   return lib;
 }
 

@@ -4,11 +4,17 @@
 //
 //   struct GrayWorld : aie::sdk::Enhancer {
 //     static std::vector<aie::v1::ParamSpec> param_specs();
-//     explicit GrayWorld(const aie::sdk::Params& p);
+//     static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }  // optional
+//     explicit GrayWorld(const aie::sdk::Params& p);  // or (const Params&, const Host&)
 //     void enhance(const aie_image& in, aie_image& out, const aie::sdk::Params& p,
 //                  aie::v1::EnhancerMetrics& m) override;
 //   };
 //   AIE_ENHANCER_PLUGIN(GrayWorld, "gray_world", "1.0.0", "gray-world white balance")
+//
+// A plugin that needs the frame's index, timestamp or run overrides
+// enhance_frame (classify_frame, plan_frame) instead; flags() declares how
+// the host may run it (aie/plugin_api.h, "Threads"; none = stateful in order).
+// A constructor taking a Host gets the host's log, clock and ABI version.
 //
 // Everything the class throws is caught here: ParamError becomes
 // AIE_ERR_OUT_OF_RANGE / AIE_ERR_INVALID_ARGUMENT, ImageError becomes
@@ -16,11 +22,13 @@
 // kept for last_error().
 #pragma once
 
+#include <chrono>
 #include <cstring>
 #include <exception>
 #include <initializer_list>
 #include <memory>
 #include <string>
+#include <stdexcept>
 #include <type_traits>
 #include <vector>
 
@@ -81,24 +89,100 @@ inline void check_image(const aie_image* img, std::initializer_list<aie_pixel_fo
     throw ImageError(std::string(role) + " image is " + format_name(img->format) + ", this plugin takes " + list);
 }
 
+// The frame a call is about. known is false when the host passed none (a
+// host of ABI 1.0, or a call made without one): then only the call order
+// tells frames apart.
+struct Frame {
+  bool known = false;
+  uint64_t index = 0;
+  double timestamp = 0;  // seconds
+  uint64_t run_id = 0;   // changes when a new run starts; never 0 when known
+
+  static Frame from(const aie_frame_context* c) {
+    Frame f;
+    if (c == nullptr) return f;
+    f.known = true;
+    if (AIE_HAS_FIELD(c, aie_frame_context, frame_index)) f.index = c->frame_index;
+    if (AIE_HAS_FIELD(c, aie_frame_context, timestamp)) f.timestamp = c->timestamp;
+    if (AIE_HAS_FIELD(c, aie_frame_context, run_id)) f.run_id = c->run_id;
+    return f;
+  }
+};
+
+// The host's services (ABI 1.1), or stand-ins where the host offers none: a
+// log that drops lines and the process's steady clock.
+class Host {
+ public:
+  Host() = default;
+  explicit Host(const aie_host_services* services) : s_(services) {}
+
+  // The host's ABI version; 1.0 for a host that passed no services.
+  uint32_t abi_major() const { return s_ && AIE_HAS_FIELD(s_, aie_host_services, abi_major) ? s_->abi_major : 1u; }
+  uint32_t abi_minor() const { return s_ && AIE_HAS_FIELD(s_, aie_host_services, abi_minor) ? s_->abi_minor : 0u; }
+
+  bool has_log() const { return s_ && AIE_HAS_FIELD(s_, aie_host_services, log) && s_->log; }
+  // level: AIE_LOG_TRACE .. AIE_LOG_ERROR.
+  void log(int32_t level, const std::string& message) const {
+    if (has_log()) s_->log(s_->host_data, level, message.c_str());
+  }
+
+  uint64_t monotonic_ns() const {
+    if (s_ && AIE_HAS_FIELD(s_, aie_host_services, monotonic_ns) && s_->monotonic_ns)
+      return s_->monotonic_ns(s_->host_data);
+    return static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+            .count());
+  }
+
+ private:
+  const aie_host_services* s_ = nullptr;
+};
+
+// Each base class has two forms of its call: override exactly one. The plain
+// form suits a plugin that looks at one frame; the _frame form also gets the
+// frame's index, timestamp and run.
 class Enhancer {
  public:
   virtual ~Enhancer() = default;
-  // out has in's geometry and format and is host memory: write, never free.
-  // p holds the create-time parameters with this call's overrides applied.
-  virtual void enhance(const aie_image& in, aie_image& out, const Params& p, aie::v1::EnhancerMetrics& metrics) = 0;
+  // out has in's geometry and format and is host memory: write, never free,
+  // resize or re-point it. p holds the create-time parameters with this
+  // call's overrides applied.
+  virtual void enhance(const aie_image& in, aie_image& out, const Params& p, aie::v1::EnhancerMetrics& metrics) {
+    (void)in, (void)out, (void)p, (void)metrics;
+    throw std::logic_error("this enhancer overrides neither enhance nor enhance_frame");
+  }
+  virtual void enhance_frame(const Frame& frame, const aie_image& in, aie_image& out, const Params& p,
+                             aie::v1::EnhancerMetrics& metrics) {
+    (void)frame;
+    enhance(in, out, p, metrics);
+  }
 };
 
 class Classifier {
  public:
   virtual ~Classifier() = default;
-  virtual void classify(const aie_image& in, aie::v1::ClassifierResult& result) = 0;
+  virtual void classify(const aie_image& in, aie::v1::ClassifierResult& result) {
+    (void)in, (void)result;
+    throw std::logic_error("this classifier overrides neither classify nor classify_frame");
+  }
+  virtual void classify_frame(const Frame& frame, const aie_image& in, aie::v1::ClassifierResult& result) {
+    (void)frame;
+    classify(in, result);
+  }
 };
 
 class Fusion {
  public:
   virtual ~Fusion() = default;
-  virtual void plan(const aie::v1::FrameAssessment& assessment, aie::v1::EnhancementPlan& plan) = 0;
+  virtual void plan(const aie::v1::FrameAssessment& assessment, aie::v1::EnhancementPlan& plan) {
+    (void)assessment, (void)plan;
+    throw std::logic_error("this fusion plugin overrides neither plan nor plan_frame");
+  }
+  virtual void plan_frame(const Frame& frame, const aie::v1::FrameAssessment& assessment,
+                          aie::v1::EnhancementPlan& plan) {
+    (void)frame;
+    this->plan(assessment, plan);
+  }
 };
 
 inline void add_metric(aie::v1::EnhancerMetrics& m, const std::string& name, double value) {
@@ -114,13 +198,47 @@ struct has_outputs : std::false_type {};
 template <typename T>
 struct has_outputs<T, std::void_t<decltype(T::outputs())>> : std::true_type {};
 
+template <typename T, typename = void>
+struct has_flags : std::false_type {};
+template <typename T>
+struct has_flags<T, std::void_t<decltype(T::flags())>> : std::true_type {};
+
+template <class P>
+constexpr uint32_t flags_of() {
+  if constexpr (has_flags<P>::value) return P::flags();
+  return 0;
+}
+
+// Whether P overrides one form of its kind's call (a member declared in the
+// base has the base's member-pointer type).
+template <class P>
+constexpr bool overrides_its_call() {
+  if constexpr (std::is_base_of_v<Enhancer, P>)
+    return !std::is_same_v<decltype(&P::enhance), decltype(&Enhancer::enhance)> ||
+           !std::is_same_v<decltype(&P::enhance_frame), decltype(&Enhancer::enhance_frame)>;
+  if constexpr (std::is_base_of_v<Classifier, P>)
+    return !std::is_same_v<decltype(&P::classify), decltype(&Classifier::classify)> ||
+           !std::is_same_v<decltype(&P::classify_frame), decltype(&Classifier::classify_frame)>;
+  if constexpr (std::is_base_of_v<Fusion, P>)
+    return !std::is_same_v<decltype(&P::plan), decltype(&Fusion::plan)> ||
+           !std::is_same_v<decltype(&P::plan_frame), decltype(&Fusion::plan_frame)>;
+  return false;
+}
+
 template <class P>
 struct Instance {
   std::unique_ptr<P> impl;
   Params params;
+  Host host;
   std::string error;
   std::string blob;
 };
+
+template <class P>
+std::unique_ptr<P> construct(const Params& params, const Host& host) {
+  if constexpr (std::is_constructible_v<P, const Params&, const Host&>) return std::make_unique<P>(params, host);
+  else return std::make_unique<P>(params);
+}
 
 inline void copy_error(const std::string& msg, char* error, size_t cap) {
   if (error == nullptr || cap == 0) return;
@@ -164,6 +282,9 @@ inline aie::v1::ParamSet parse_params(const uint8_t* data, size_t size) {
 
 template <class P, aie_plugin_kind K>
 struct Table {
+  static_assert(overrides_its_call<P>(), "a plugin class overrides its kind's call (e.g. enhance or enhance_frame)");
+  static_assert((flags_of<P>() & ~static_cast<uint32_t>(AIE_FLAGS_KNOWN)) == 0, "flags() holds a bit aie/plugin_api.h does not define");
+
   static const char*& name() { static const char* v = ""; return v; }
   static const char*& version() { static const char* v = ""; return v; }
 
@@ -185,17 +306,20 @@ struct Table {
     return AIE_OK;
   }
 
-  static aie_status create(const uint8_t* params, size_t size, aie_instance** out, char* error, size_t cap) {
+  static aie_status create_with_host(const uint8_t* params, size_t size, const aie_host_services* host,
+                                     aie_instance** out, char* error, size_t cap) {
     if (out == nullptr) {
       copy_error("create: out pointer is NULL", error, cap);
       return AIE_ERR_INVALID_ARGUMENT;
     }
     *out = nullptr;
     std::string msg;
-    auto inst = std::make_unique<Instance<P>>();
+    std::unique_ptr<Instance<P>> inst;
     const aie_status st = guarded(msg, [&] {
+      inst = std::make_unique<Instance<P>>();
+      inst->host = Host(host);
       inst->params = Params(P::param_specs(), parse_params(params, size), name());
-      inst->impl = std::make_unique<P>(inst->params);
+      inst->impl = construct<P>(inst->params, inst->host);
     });
     if (st != AIE_OK) {
       copy_error(msg, error, cap);
@@ -203,6 +327,10 @@ struct Table {
     }
     *out = reinterpret_cast<aie_instance*>(inst.release());
     return AIE_OK;
+  }
+
+  static aie_status create(const uint8_t* params, size_t size, aie_instance** out, char* error, size_t cap) {
+    return create_with_host(params, size, nullptr, out, error, cap);
   }
 
   static void destroy(aie_instance* i) noexcept {
@@ -218,21 +346,25 @@ struct Table {
 
   static Instance<P>* self(aie_instance* i) { return reinterpret_cast<Instance<P>*>(i); }
 
-  static aie_status classify(aie_instance* i, const aie_image* in, aie_blob* result) {
+  static aie_status classify_frame(aie_instance* i, const aie_frame_context* frame, const aie_image* in,
+                                   aie_blob* result) {
     if (i == nullptr || result == nullptr) return AIE_ERR_INVALID_ARGUMENT;
     auto* s = self(i);
     return guarded(s->error, [&] {
       check_image(in, {AIE_PIXEL_BGR8});
       aie::v1::ClassifierResult r;
-      s->impl->classify(*in, r);
+      s->impl->classify_frame(Frame::from(frame), *in, r);
       s->blob = r.SerializeAsString();
       result->data = reinterpret_cast<const uint8_t*>(s->blob.data());
       result->size = s->blob.size();
     });
   }
+  static aie_status classify(aie_instance* i, const aie_image* in, aie_blob* result) {
+    return classify_frame(i, nullptr, in, result);
+  }
 
-  static aie_status enhance(aie_instance* i, const aie_image* in, aie_image* out, const uint8_t* ov,
-                            size_t ov_size, aie_blob* metrics) {
+  static aie_status enhance_frame(aie_instance* i, const aie_frame_context* frame, const aie_image* in,
+                                  aie_image* out, const uint8_t* ov, size_t ov_size, aie_blob* metrics) {
     if (i == nullptr) return AIE_ERR_INVALID_ARGUMENT;
     auto* s = self(i);
     return guarded(s->error, [&] {
@@ -243,7 +375,7 @@ struct Table {
       Params p = s->params;
       if (ov_size > 0) p.apply(parse_params(ov, ov_size), name());
       aie::v1::EnhancerMetrics m;
-      s->impl->enhance(*in, *out, p, m);
+      s->impl->enhance_frame(Frame::from(frame), *in, *out, p, m);
       s->blob = m.SerializeAsString();
       if (metrics != nullptr) {
         metrics->data = reinterpret_cast<const uint8_t*>(s->blob.data());
@@ -251,8 +383,13 @@ struct Table {
       }
     });
   }
+  static aie_status enhance(aie_instance* i, const aie_image* in, aie_image* out, const uint8_t* ov, size_t ov_size,
+                            aie_blob* metrics) {
+    return enhance_frame(i, nullptr, in, out, ov, ov_size, metrics);
+  }
 
-  static aie_status plan(aie_instance* i, const uint8_t* a, size_t a_size, aie_blob* plan_out) {
+  static aie_status plan_frame(aie_instance* i, const aie_frame_context* frame, const uint8_t* a, size_t a_size,
+                               aie_blob* plan_out) {
     if (i == nullptr || plan_out == nullptr) return AIE_ERR_INVALID_ARGUMENT;
     auto* s = self(i);
     return guarded(s->error, [&] {
@@ -260,11 +397,14 @@ struct Table {
       if (a == nullptr || !fa.ParseFromArray(a, static_cast<int>(a_size)))
         throw ParamError(ParamError::Kind::Unknown, "assessment is not a valid serialized aie.v1.FrameAssessment");
       aie::v1::EnhancementPlan pl;
-      s->impl->plan(fa, pl);
+      s->impl->plan_frame(Frame::from(frame), fa, pl);
       s->blob = pl.SerializeAsString();
       plan_out->data = reinterpret_cast<const uint8_t*>(s->blob.data());
       plan_out->size = s->blob.size();
     });
+  }
+  static aie_status plan(aie_instance* i, const uint8_t* a, size_t a_size, aie_blob* plan_out) {
+    return plan_frame(i, nullptr, a, a_size, plan_out);
   }
 
   static const aie_plugin* entry(const char* n, const char* v, const char* description, uint32_t host_abi) {
@@ -273,7 +413,7 @@ struct Table {
       name() = n;
       version() = v;
       aie_plugin t{};
-      t.abi_version = AIE_ABI_VERSION;
+      t.abi_version = AIE_ABI_MAJOR;
       t.struct_size = sizeof(aie_plugin);
       t.kind = K;
       t.name = n;
@@ -283,9 +423,22 @@ struct Table {
       t.create = &create;
       t.destroy = &destroy;
       t.last_error = &last_error;
-      if constexpr (K == AIE_KIND_CLASSIFIER) t.classify = &classify;
-      if constexpr (K == AIE_KIND_ENHANCER) t.enhance = &enhance;
-      if constexpr (K == AIE_KIND_FUSION) t.plan = &plan;
+      t.abi_minor = AIE_ABI_MINOR;
+      t.flags = flags_of<P>();
+      t.create_with_host = &create_with_host;
+      // The 1.0 call stays filled, so that a host of ABI 1.0 can run the plugin.
+      if constexpr (K == AIE_KIND_CLASSIFIER) {
+        t.classify = &classify;
+        t.classify_frame = &classify_frame;
+      }
+      if constexpr (K == AIE_KIND_ENHANCER) {
+        t.enhance = &enhance;
+        t.enhance_frame = &enhance_frame;
+      }
+      if constexpr (K == AIE_KIND_FUSION) {
+        t.plan = &plan;
+        t.plan_frame = &plan_frame;
+      }
       return t;
     }();
     return &table;

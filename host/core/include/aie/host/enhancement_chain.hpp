@@ -2,8 +2,12 @@
 //   classifier -> assessment (label + brightness + UISM) -> fusion plan ->
 //   enhancers run in the plan's serial / parallel order -> enhanced frame.
 // A mission without classifier and fusion runs its fixed plan (empty plan =
-// baseline). Parallel branches run on their own threads with their own
-// enhancer instances (the ABI allows one thread per instance).
+// baseline). Parallel branches run on their own threads. How a plugin is
+// instantiated follows its flags (aie/plugin_api.h, "Threads"): a stateless
+// enhancer gets one instance per branch; a stateful one (or one that
+// declares nothing) has one instance that sees every frame in order, and a
+// parallel group that uses it in two branches runs them one after the other.
+// Every call gets the frame's index, timestamp and the run's id.
 #pragma once
 
 #include <map>
@@ -47,6 +51,7 @@ class EnhancementChain {
  public:
   struct Options {
     bool strict = false;  // a plugin failure on a frame throws instead of passing the frame through
+    uint64_t run_id = 0;  // the run's id the plugins see; 0: the next of this process's run numbers
   };
   // Creates every plugin instance the mission needs; throws MissionError or
   // PluginError (validate_mission first for located messages).
@@ -56,17 +61,26 @@ class EnhancementChain {
   ~EnhancementChain();
 
   // bgr: 8-bit BGR (gray is converted). Never throws for a plugin failure
-  // unless strict: the result says failed and why.
+  // unless strict (then the PluginError names the frame): the result says
+  // failed and why. Frames are expected in increasing index: an index that
+  // does not increase starts a new run (a new run id), so that a stateful
+  // plugin never sees its frames go back.
   FrameEnhancement process(const cv::Mat& frame, uint64_t index, double timestamp);
 
   bool adaptive() const { return static_cast<bool>(classifier_); }
+  uint64_t run_id() const { return frame_.run_id; }
 
  private:
+  // The instance slot of a plugin in a branch: the branch for a stateless
+  // plugin, 0 (its one instance) otherwise.
+  int slot_of(const std::string& plugin, int branch) const;
   Enhancer& enhancer(const std::string& plugin, int slot);
   void run_step(const aie::v1::Step& step, int slot, const cv::Mat& in, cv::Mat& out, StepReport& report);
   cv::Mat run_plan(const aie::v1::EnhancementPlan& plan, const cv::Mat& in, FrameEnhancement& result);
 
   Options options_;
+  FrameContext frame_;     // the frame being processed
+  bool any_frame_ = false;  // frame_ holds a processed frame's index
   const PluginRegistry& registry_;
   std::map<std::string, aie::v1::ParamSet> base_params_;  // enhancer -> mission parameters
   std::unique_ptr<Classifier> classifier_;

@@ -3,6 +3,8 @@
 // (the ABI's contract): make one instance per thread.
 #pragma once
 
+#include <cstdint>
+
 #include <opencv2/core.hpp>
 
 #include "aie/host/plugin_library.hpp"
@@ -11,6 +13,14 @@
 #include "plan.pb.h"
 
 namespace aie::host {
+
+// The frame a call is about (aie_frame_context). A plugin of ABI 1.0, or a
+// call given no frame, gets the 1.0 call without it.
+struct FrameContext {
+  uint64_t index = 0;
+  double timestamp = 0;  // seconds
+  uint64_t run_id = 1;   // never 0
+};
 
 class PluginInstance {
  public:
@@ -35,22 +45,25 @@ class Classifier : public PluginInstance {
  public:
   Classifier(PluginLibraryPtr lib, const aie::v1::ParamSet& params = {})
       : PluginInstance(std::move(lib), AIE_KIND_CLASSIFIER, params) {}
-  aie::v1::ClassifierResult classify(const cv::Mat& bgr);
+  aie::v1::ClassifierResult classify(const cv::Mat& bgr, const FrameContext* frame = nullptr);
 };
 
 class Enhancer : public PluginInstance {
  public:
   Enhancer(PluginLibraryPtr lib, const aie::v1::ParamSet& params = {})
       : PluginInstance(std::move(lib), AIE_KIND_ENHANCER, params) {}
-  // out is (re)allocated with in's size and type by the host.
-  aie::v1::EnhancerMetrics enhance(const cv::Mat& in, cv::Mat& out, const aie::v1::ParamSet& overrides = {});
+  // out is (re)allocated with in's size and type by the host. Throws
+  // PluginError when the plugin fails or changes the output view it was
+  // given (its size, format or memory).
+  aie::v1::EnhancerMetrics enhance(const cv::Mat& in, cv::Mat& out, const aie::v1::ParamSet& overrides = {},
+                                   const FrameContext* frame = nullptr);
 };
 
 class Fusion : public PluginInstance {
  public:
   Fusion(PluginLibraryPtr lib, const aie::v1::ParamSet& params = {})
       : PluginInstance(std::move(lib), AIE_KIND_FUSION, params) {}
-  aie::v1::EnhancementPlan plan(const aie::v1::FrameAssessment& assessment);
+  aie::v1::EnhancementPlan plan(const aie::v1::FrameAssessment& assessment, const FrameContext* frame = nullptr);
 };
 
 const char* status_name(aie_status st);

@@ -4,8 +4,9 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
-#include <mutex>
 #include <vector>
+
+#include "aie/slam/thread_annotations.hpp"
 
 namespace aie::slam::log {
 
@@ -19,8 +20,8 @@ std::atomic<Level>& current_level() {
 }
 
 struct SinkSlot {
-  std::mutex mutex;
-  Sink sink;
+  Mutex mutex;
+  Sink sink AIE_GUARDED_BY(mutex);
 };
 
 SinkSlot& sink_slot() {
@@ -63,14 +64,14 @@ bool enabled(Level level) {
 
 void set_sink(Sink sink) {
   SinkSlot& slot = sink_slot();
-  std::lock_guard<std::mutex> lock(slot.mutex);
+  MutexLock lock(slot.mutex);
   slot.sink = std::move(sink);
 }
 
 void write(Level level, const std::string& line) {
   if (!enabled(level)) return;
   SinkSlot& slot = sink_slot();
-  std::lock_guard<std::mutex> lock(slot.mutex);
+  MutexLock lock(slot.mutex);
   if (slot.sink)
     slot.sink(level, line);
   else

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include <boost/algorithm/string.hpp>
+#include <boost/filesystem/operations.hpp>
 
 #include "aie/host/json.hpp"
 #include "aie/slam/log.hpp"
@@ -53,13 +54,18 @@ std::vector<std::string> split_list(const std::string& s) {
 
 void add_plugin_options(po::options_description& desc) {
   desc.add_options()("plugin-path", po::value<std::vector<std::string>>()->composing(),
-                     "extra plugin file or directory (repeatable; searched before AIE_PLUGIN_PATH and the "
-                     "built-in directories)");
+                     "extra plugin file or directory (repeatable, must exist; searched before AIE_PLUGIN_PATH and "
+                     "the built-in directories: a plugin found here wins over one of the same name there)");
 }
 
 aie::host::PluginRegistry make_registry(const po::variables_map& vm, const aie::host::Mission* mission) {
   aie::host::PluginRegistry::Options o;
   if (vm.count("plugin-path")) o.extra_dirs = vm["plugin-path"].as<std::vector<std::string>>();
+  // A mistyped folder would otherwise leave the built-in copy of a plugin to run unnoticed.
+  for (const auto& p : o.extra_dirs) {
+    boost::system::error_code ec;
+    if (!boost::filesystem::exists(p, ec)) throw std::runtime_error("--plugin-path " + p + ": no such file or directory");
+  }
   if (mission)
     for (const auto& d : mission->plugin_dirs()) o.extra_dirs.push_back(d);
   return aie::host::PluginRegistry::discover(o);

@@ -60,6 +60,7 @@ PluginRegistry PluginRegistry::discover(const Options& options) {
 }
 
 void PluginRegistry::add_path(const std::string& path) {
+  ++search_entry_;
   boost::system::error_code ec;
   if (fs::is_directory(path, ec)) {
     add_dir(path);
@@ -96,6 +97,16 @@ void PluginRegistry::add_file(const std::string& path) {
     return;
   }
   const std::string& name = lib->name();
+  // A copy in a later search entry is shadowed by the earlier one, as
+  // --plugin-path's "searched before" promises; two in one entry are ambiguous.
+  if (auto first = entry_of_.find(name); first != entry_of_.end() && first->second < search_entry_) {
+    const auto kept = plugins_.find(name);
+    rejections_.push_back({canon, "shadowed by plugin '" + name + "' " +
+                                      (kept != plugins_.end() ? "in " + kept->second->path() + ", " : "") +
+                                      "earlier in the search path"});
+    return;
+  }
+  entry_of_.emplace(name, search_entry_);
   if (ambiguous_.count(name)) {
     ambiguous_[name].push_back(canon);
     rejections_.push_back({canon, "another file also declares plugin '" + name + "'"});

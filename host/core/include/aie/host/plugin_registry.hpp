@@ -4,8 +4,9 @@
 //   3. next to the executable: ../plugins (build tree), ../lib/aie/plugins (install)
 //   4. the compiled-in install directory
 // Every *.so in those directories is tried. Files that fail to load are kept
-// as rejections (with the reason naming the file); two different files
-// declaring one plugin name make that name ambiguous, and both are refused.
+// as rejections (with the reason naming the file). A plugin name declared in
+// an earlier entry of that order shadows the same name in a later one; two
+// files of one entry declaring one name make it ambiguous, and both are refused.
 #pragma once
 
 #include <map>
@@ -54,6 +55,8 @@ class PluginRegistry {
   std::map<std::string, PluginLibraryPtr> plugins_;
   std::map<std::string, std::vector<std::string>> ambiguous_;  // name -> files
   std::map<std::string, bool> seen_files_;                   // canonical paths
+  std::map<std::string, int> entry_of_;                      // name -> the search entry it was first found in
+  int search_entry_ = 0;                                     // add_path calls so far
   std::vector<PluginRejection> rejections_;
 };
 

@@ -14,3 +14,9 @@ add_test(NAME missions.config_check.reports_line
   COMMAND aie config check ${CMAKE_CURRENT_SOURCE_DIR}/broken_mission.pbtxt)
 set_tests_properties(missions.config_check.reports_line PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "broken_mission.pbtxt:7:3: dcp_uti: parameter 'omega' = 1.7 is outside its range \\[0.5, 1\\]")
+if(TARGET aquavisnet)
+  add_test(NAME missions.config_check.fusion_plans_a_missing_enhancer
+    COMMAND aie config check ${CMAKE_CURRENT_SOURCE_DIR}/fusion_missing_enhancer.pbtxt)
+  set_tests_properties(missions.config_check.fusion_plans_a_missing_enhancer PROPERTIES LABELS unit
+    PASS_REGULAR_EXPRESSION "fusion_missing_enhancer.pbtxt:6:1: fusion: 'fusion' can plan 'dcp_uti' \\(its parameter turbid_enhancer, by default\\), which is not one of the mission's enhancers \\(clahe_sub\\)")
+endif()

@@ -43,6 +43,38 @@ TEST(ShippedMissions, AllValidateAgainstTheBuiltPlugins) {
   }
 }
 
+// A fusion whose plans name an enhancer the mission does not load would fail
+// every such frame at run time: the check refuses it, naming the parameter.
+TEST(ShippedMissions, AFusionThatCanPlanAMissingEnhancerIsRefused) {
+  auto reg = builtins();
+  if (!reg.contains("aquavisnet")) GTEST_SKIP() << "aquavisnet is not built";
+  const std::string adaptive = "name: \"m\"\nclassifier { plugin: \"aquavisnet\" }\n";
+  auto error_of = [&](const std::string& text) {
+    try {
+      validate_mission(parse_mission(text, "m.pbtxt"), reg);
+    } catch (const MissionError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string e = error_of(adaptive + "fusion { plugin: \"fusion\" }\nenhancers { plugin: \"clahe_sub\" }\n");
+  EXPECT_NE(e.find("m.pbtxt:3:1: fusion: 'fusion' can plan 'dcp_uti' (its parameter turbid_enhancer, by default)"),
+            std::string::npos)
+      << e;
+  // Pointed at a listed enhancer, the same fusion passes; at an unlisted one,
+  // the parameter's own line is named.
+  EXPECT_EQ(error_of(adaptive +
+                     "fusion {\n  plugin: \"fusion\"\n  params { name: \"turbid_enhancer\" text: \"clahe_sub\" }\n}\n"
+                     "enhancers { plugin: \"clahe_sub\" }\n"),
+            "");
+  e = error_of(adaptive +
+               "fusion {\n  plugin: \"fusion\"\n  params { name: \"lowlight_enhancer\" text: \"dcp_uti\" }\n}\n"
+               "enhancers { plugin: \"clahe_sub\" }\n");
+  EXPECT_NE(e.find("m.pbtxt:5:3: fusion: 'fusion' can plan 'dcp_uti' (its parameter lowlight_enhancer)"),
+            std::string::npos)
+      << e;
+}
+
 TEST(ShippedMissions, FixedMissionsRunTheirEnhancer) {
   auto reg = builtins();
   const cv::Mat dark = scene(0.15, 0.0);

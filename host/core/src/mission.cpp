@@ -193,6 +193,37 @@ void validate_plan(const Mission& m, const PluginRegistry& reg, const aie::v1::E
   }
 }
 
+// A fusion plugin's text parameters named *_enhancer (fusion's lowlight_enhancer
+// and turbid_enhancer) name the enhancers its plans may run: each must be one
+// of the mission's, or every frame given that plan fails at run time.
+void check_fusion_enhancers(const Mission& m, const PluginLibrary& fusion) {
+  const auto& c = m.config;
+  std::vector<aie::v1::ParamSpec> specs(fusion.descriptor().params().begin(), fusion.descriptor().params().end());
+  const aie::sdk::Params values(specs, aie::sdk::to_param_set(c.fusion().params()), fusion.name());
+  std::string listed;
+  for (const auto& e : c.enhancers()) listed += (listed.empty() ? "" : ", ") + e.plugin();
+  for (const auto& spec : specs) {
+    const std::string& name = spec.name();
+    const std::string suffix = "_enhancer";
+    if (spec.type() != aie::v1::PARAM_TEXT || name.size() <= suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string& planned = values.text(name);
+    if (planned.empty()) continue;
+    bool found = false;
+    for (const auto& e : c.enhancers()) found = found || e.plugin() == planned;
+    if (found) continue;
+    std::string field = "fusion";
+    bool from_mission = false;
+    for (int i = 0; i < c.fusion().params_size(); ++i)
+      if (c.fusion().params(i).name() == name) field = "fusion.params[" + std::to_string(i) + "]", from_mission = true;
+    throw MissionError(m.where(field) + "fusion: '" + fusion.name() + "' can plan '" + planned + "' (its parameter " +
+                       name + (from_mission ? "" : ", by default") + "), which is not one of the mission's enhancers (" +
+                       (listed.empty() ? std::string("none") : listed) + "): add enhancers { plugin: \"" + planned +
+                       "\" } or set " + name + " to one of them");
+  }
+}
+
 }  // namespace
 
 void validate_mission(const Mission& m, const PluginRegistry& reg) {
@@ -229,6 +260,7 @@ void validate_mission(const Mission& m, const PluginRegistry& reg) {
     try {
       auto lib = reg.get(c.fusion().plugin(), AIE_KIND_FUSION, "fusion");
       validate_params(m, *lib, aie::sdk::to_param_set(c.fusion().params()), "fusion.params");
+      check_fusion_enhancers(m, *lib);
     } catch (const PluginError& e) {
       plugin_error("fusion.plugin", e);
     }

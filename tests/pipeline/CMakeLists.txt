@@ -1,4 +1,22 @@
 if(TARGET aie_pipeline)
+  # The output files and stop signals alone (their header is the pipeline's own).
+  aie_add_test(test_output_files SOURCES test_output_files.cpp LIBS aie_pipeline Boost::filesystem)
+  target_include_directories(test_output_files PRIVATE ${PROJECT_SOURCE_DIR}/host/pipeline/src)
+
+  # An enhancer that fails on every frame, for the run that must not end as a success.
+  set(AIE_PIPELINE_FIXTURE_DIR ${CMAKE_CURRENT_BINARY_DIR}/fixture-plugins)
+  aie_add_plugin(always_fails OUTPUT_DIRECTORY ${AIE_PIPELINE_FIXTURE_DIR} SOURCES fixtures/always_fails.cpp)
+
+  # How a run ends when it is stopped, fails or cannot write: the files it
+  # leaves and the exit code, through run() and a real `aie run` process.
+  aie_add_test(test_run_reliability_e2e SOURCES test_run_reliability_e2e.cpp
+    LIBS aie_pipeline aie_sim aie_eval Boost::filesystem ${OpenCV_LIBS} LABELS e2e)
+  target_include_directories(test_run_reliability_e2e PRIVATE ${PROJECT_SOURCE_DIR}/host/pipeline/src)
+  target_compile_definitions(test_run_reliability_e2e PRIVATE
+    AIE_PIPELINE_FIXTURE_DIR="${AIE_PIPELINE_FIXTURE_DIR}" AIE_EXE="$<TARGET_FILE:aie>")
+  add_dependencies(test_run_reliability_e2e clahe_sub always_fails aie)
+  set_tests_properties(${test_run_reliability_e2e_TESTS} PROPERTIES TIMEOUT 600)
+
   aie_add_test(test_run_e2e SOURCES test_run_e2e.cpp
     LIBS aie_pipeline aie_sim aie_eval aie_camera Boost::filesystem ${OpenCV_LIBS} LABELS e2e)
   add_dependencies(test_run_e2e fusion clahe_sub dcp_uti)

@@ -2,6 +2,7 @@
 // enhancers (the chain) -> SLAM -> frames.csv, one frame at a time.
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -50,11 +51,22 @@ cv::Mat tracking_image(const OpenedRun& run, const aie::dataset::Frame& frame, c
   return resized;
 }
 
+// enhanced/NNNNNN.png, by frame index (which counts skipped frames too).
 void save_enhanced(const OpenedRun& run, const aie::dataset::Frame& frame, const cv::Mat& enhanced) {
   std::ostringstream name;
   name << std::setw(6) << std::setfill('0') << frame.index << ".png";
-  cv::imwrite((run.out / "enhanced" / name.str()).string(), enhanced);
+  const std::string path = (run.out / "enhanced" / name.str()).string();
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", enhanced, png)) throw OutputError(path + ": cannot encode the enhanced frame as PNG");
+  write_file_atomically(path, std::string(png.begin(), png.end()));
 }
+
+// "frame 12 (seq/rgb/000012.png): " for messages about one frame.
+std::string frame_context(const aie::dataset::Frame& frame) {
+  return "frame " + std::to_string(frame.index) + " (" + frame.path + "): ";
+}
+
+const char* signal_reason(int signal) { return signal == SIGTERM ? "terminated" : "interrupted"; }
 
 // The live line on stderr: frames done, fps, tracking state, label and chain, ETA.
 void show_progress(int64_t done, int64_t expected, double elapsed_s, const aie::slam::TrackResult& tracked,
@@ -75,28 +87,84 @@ FrameLoopResult run_frame_loop(OpenedRun& run, const RunOptions& o, RunSummary& 
   const bool progress = o.progress && !o.quiet;
   const int64_t expected = static_cast<int64_t>(run.sequence->size());
   const auto t_start = Clock::now();
+  auto last_checkpoint = t_start;
+  auto stop = [&loop](ExitStatus status, const char* reason, const std::string& error) {
+    loop.completed = false;
+    loop.stop_status = status;
+    loop.stop_reason = reason;
+    loop.error = error;
+  };
+  bool progress_line_open = progress;
   aie::dataset::Frame frame;
-  while ((o.max_frames < 0 || loop.frames < o.max_frames) && run.sequence->next(frame)) {
+  while (true) {
+    if (o.stop_signal && o.stop_signal->load() != 0) {
+      const int signal = o.stop_signal->load();
+      stop(signal == SIGTERM ? ExitStatus::terminated : ExitStatus::interrupted, signal_reason(signal),
+           std::string("stopped by ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT") + " after " +
+               std::to_string(loop.frames) + " frames");
+      if (progress) std::cerr << '\n';
+      progress_line_open = false;
+      std::cerr << "aie run: " << loop.error << "; writing what the run has (again to quit at once)\n";
+      break;
+    }
+    if (o.max_frames >= 0 && loop.frames >= o.max_frames) {
+      loop.stop_reason = "max_frames";
+      break;
+    }
+    try {
+      if (!run.sequence->next(frame)) break;
+    } catch (const std::exception& e) {
+      stop(ExitStatus::bad_input, "bad_frame", e.what());
+      break;
+    }
     if (std::isnan(loop.first_timestamp)) loop.first_timestamp = frame.timestamp;
     loop.last_timestamp = frame.timestamp;
-    const auto enh = run.chain->process(frame.image, frame.index, frame.timestamp);
+    aie::host::FrameEnhancement enh;
+    try {
+      enh = run.chain->process(frame.image, frame.index, frame.timestamp);
+    } catch (const std::exception& e) {
+      stop(ExitStatus::plugin_failure, "plugin_failure", frame_context(frame) + e.what());
+      break;
+    }
     count_enhancement(frame, enh, sum);
+    if (enh.failed || enh.plan.stages_size() > 0) ++loop.enhancement_attempts;
     const auto t0 = Clock::now();
-    aie::slam::FrameInfo info;
-    info.enhanced = !enh.failed && !enh.steps.empty();
-    const auto tracked = run.slam->track(tracking_image(run, frame, enh.image), frame.timestamp, info);
+    aie::slam::TrackResult tracked;
+    try {
+      aie::slam::FrameInfo info;
+      info.enhanced = !enh.failed && !enh.steps.empty();
+      tracked = run.slam->track(tracking_image(run, frame, enh.image), frame.timestamp, info);
+    } catch (const std::exception& e) {
+      stop(ExitStatus::error, "slam_error", frame_context(frame) + e.what());
+      break;
+    }
     const double slam_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (o.save_enhanced) save_enhanced(run, frame, enh.image);
-    run.frames_csv->write(frame, enh, slam_ms, tracked);
     ++loop.frames;
+    try {
+      if (run.outputs.enhanced_images) save_enhanced(run, frame, enh.image);
+      // The trajectory so far before the frame's row, so that a row in
+      // frames.csv means its frame is in the checkpoint when the interval is 0.
+      if (run.outputs.trajectory && seconds_since(last_checkpoint) >= o.checkpoint_interval_s) {
+        write_trajectories(run);
+        last_checkpoint = Clock::now();
+      }
+      if (run.frames_csv) run.frames_csv->write(frame, enh, slam_ms, tracked);
+    } catch (const std::exception& e) {
+      stop(ExitStatus::output_error, "output_error", e.what());
+      break;
+    }
     if (progress && (loop.frames % 5 == 0 || loop.frames == expected))
       show_progress(loop.frames, expected, seconds_since(t_start), tracked, enh);
   }
-  if (progress) std::cerr << '\n';
+  if (progress_line_open) std::cerr << '\n';
   // fps counts the frame loop only: the final BA after it is reported apart.
   loop.loop_s = seconds_since(t_start);
   if (progress && run.slam_config.final_ba_iterations > 0) std::cerr << "final BA over the whole map...\n";
-  run.slam->shutdown();
+  try {
+    run.slam->shutdown();
+  } catch (const std::exception& e) {
+    if (loop.completed) stop(ExitStatus::error, "slam_error", std::string("the SLAM's shutdown: ") + e.what());
+  }
   loop.wall_s = seconds_since(t_start);
   return loop;
 }

@@ -80,11 +80,49 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
   return c;
 }
 
+// The mission's outputs { }: a key that is not set keeps its default.
+OutputSelection output_selection(const aie::v1::Outputs& m, const RunOptions& o) {
+  OutputSelection s;
+  if (m.has_trajectory()) s.trajectory = m.trajectory();
+  if (m.has_map()) s.map = m.map();
+  if (m.has_frames_csv()) s.frames_csv = m.frames_csv();
+  if (m.has_enhanced_images()) s.enhanced_images = m.enhanced_images();
+  s.enhanced_images = s.enhanced_images || o.save_enhanced;
+  return s;
+}
+
+// The output folder, locked, and frames.csv started: RunError(output_error)
+// when any of it cannot be made.
+void open_outputs(OpenedRun& run, const RunOptions& o) {
+  try {
+    boost::system::error_code ec;
+    fs::create_directories(o.out_dir, ec);
+    if (ec) throw OutputError(o.out_dir + ": cannot create the output folder: " + ec.message());
+    run.out = fs::path(o.out_dir);
+    run.lock = std::make_unique<OutputFolderLock>(o.out_dir, o.force);
+    if (!run.lock->held() && !o.quiet)
+      std::cerr << "aie run: --force: writing into " << o.out_dir << " without its lock\n";
+    if (run.outputs.enhanced_images) {
+      fs::create_directories(run.out / "enhanced", ec);
+      if (ec) throw OutputError((run.out / "enhanced").string() + ": cannot create the folder: " + ec.message());
+    }
+    if (run.outputs.frames_csv) run.frames_csv = std::make_unique<FramesCsv>((run.out / "frames.csv").string());
+  } catch (const OutputError& e) {
+    throw RunError(ExitStatus::output_error, e.what());
+  }
+}
+
 }  // namespace
 
 std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
   auto run = std::make_unique<OpenedRun>();
   run->mission = aie::host::load_mission(o.mission);
+  // "Searched before the others" holds only for a folder that is there: a
+  // mistyped one would otherwise leave the built-in copy of a plugin to run.
+  for (const auto& p : o.plugin_paths) {
+    boost::system::error_code ec;
+    if (!fs::exists(p, ec)) throw std::runtime_error("--plugin-path " + p + ": no such file or directory");
+  }
   aie::host::PluginRegistry::Options ro;
   ro.extra_dirs = o.plugin_paths;
   for (const auto& d : run->mission.plugin_dirs()) ro.extra_dirs.push_back(d);
@@ -98,6 +136,10 @@ std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
   dopts.skip_bad_frames = o.skip_bad_frames;
   run->sequence = aie::dataset::open_sequence(o.dataset, dopts);
   run->source_camera = pick_camera(o, run->mission, *run->sequence, run->camera_source);
+  for (const auto& warning : aie::camera::calibration_warnings(run->source_camera))
+    std::cerr << "aie run: camera calibration " << run->camera_source << ": warning: " << warning << '\n';
+  // Every frame, the first included, must be of the size the camera calibrates.
+  run->sequence->expect_frame_size(run->source_camera.width, run->source_camera.height, run->camera_source);
   // The settings file's other keys: Camera.newWidth/newHeight resize every
   // frame before the SLAM (after the enhancers, which see the images as
   // recorded), and ORBextractor.* configure the features.
@@ -105,17 +147,16 @@ std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
   run->resize = settings.resizes(run->source_camera);
   run->camera = settings.tracking_camera(run->source_camera);
 
-  fs::create_directories(o.out_dir);
-  run->out = fs::path(o.out_dir);
-  if (o.save_enhanced) fs::create_directories(run->out / "enhanced");
-  run->frames_csv = std::make_unique<FramesCsv>((run->out / "frames.csv").string());
-
   const auto& mission_slam = run->mission.config.slam();
   run->slam_config = slam_config(mission_slam, o, settings.orb, run->camera_source);
   if (!o.quiet)
     for (const auto& note : orb_override_notes(mission_slam, settings.orb, run->camera_source))
       std::cerr << "aie run: " << note << '\n';
   run->slam = std::make_unique<aie::slam::System>(run->camera, run->slam_config);
+
+  // Last, so that a refused input leaves the output folder as it was.
+  run->outputs = output_selection(run->mission.config.outputs(), o);
+  open_outputs(*run, o);
   return run;
 }
 

@@ -1,5 +1,6 @@
-// What a run writes: frames.csv as it goes; once the frames are done, the
-// trajectories, the map, metrics.json and the error against the ground truth.
+// What a run writes: frames.csv as it goes, the trajectories checkpointed as
+// it goes; once the frames are done or the run stopped, the trajectories, the
+// map, metrics.json (how the run ended) and the error against the ground truth.
 #include <sys/resource.h>
 
 #include <cmath>
@@ -22,12 +23,12 @@ double peak_rss_mb() {
 }
 
 void write_ply(const std::string& path, const std::vector<std::array<double, 3>>& points) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot write");
+  std::ostringstream f;
   f << "ply\nformat ascii 1.0\ncomment aie map points (world frame of the largest map)\nelement vertex "
     << points.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   f << std::setprecision(7);
   for (const auto& p : points) f << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+  write_file_atomically(path, f.str());
 }
 
 namespace {
@@ -82,22 +83,71 @@ struct LargestMap {
 };
 
 // Poses of different maps have different frames and scales: the map that
-// tracked the most frames is the one evaluated, and each map gets its own
-// file when there are several.
-LargestMap write_trajectories(const boost::filesystem::path& out, const std::vector<aie::slam::StampedPose>& traj,
-                              const std::vector<aie::slam::StampedPose>& kf_traj) {
-  aie::eval::write_tum(to_trajectory(traj), (out / "trajectory.txt").string());
-  aie::eval::write_tum(to_trajectory(kf_traj), (out / "keyframes.txt").string());
+// tracked the most frames is the one evaluated.
+LargestMap largest_map(const std::vector<aie::slam::StampedPose>& traj) {
   std::map<uint64_t, int> per_map;
   for (const auto& p : traj) ++per_map[p.map_id];
   LargestMap largest;
   for (const auto& [id, count] : per_map)
     if (count > largest.frames) largest.frames = count, largest.id = static_cast<int64_t>(id);
-  if (per_map.size() > 1)
-    for (const auto& [id, count] : per_map)
-      aie::eval::write_tum(to_trajectory(traj, static_cast<int64_t>(id)),
-                           (out / ("trajectory_map" + std::to_string(id) + ".txt")).string());
   return largest;
+}
+
+void write_tum_file(const aie::eval::Trajectory& t, const boost::filesystem::path& path) {
+  std::ostringstream text;
+  aie::eval::write_tum(t, text);
+  write_file_atomically(path.string(), text.str());
+}
+
+// trajectory.txt, keyframes.txt, and each map its own file when there are
+// several; the names of the files written go to `written`.
+void write_trajectory_files(const boost::filesystem::path& out, const std::vector<aie::slam::StampedPose>& traj,
+                            const std::vector<aie::slam::StampedPose>& kf_traj, std::vector<std::string>* written) {
+  write_tum_file(to_trajectory(traj), out / "trajectory.txt");
+  if (written) written->push_back("trajectory.txt");
+  write_tum_file(to_trajectory(kf_traj), out / "keyframes.txt");
+  if (written) written->push_back("keyframes.txt");
+  std::map<uint64_t, int> per_map;
+  for (const auto& p : traj) ++per_map[p.map_id];
+  if (per_map.size() > 1)
+    for (const auto& [id, count] : per_map) {
+      const std::string name = "trajectory_map" + std::to_string(id) + ".txt";
+      write_tum_file(to_trajectory(traj, static_cast<int64_t>(id)), out / name);
+      if (written) written->push_back(name);
+    }
+}
+
+// What metrics.json and aie run's exit code say: the reason the loop stopped
+// early, else whether what it made can be used. A failed write outranks both:
+// the files a script would read are not all there.
+void decide_status(const OpenedRun& run, const FrameLoopResult& loop, const std::string& output_error,
+                   RunSummary& sum) {
+  sum.completed = loop.completed;
+  sum.stop_reason = loop.stop_reason;
+  if (!output_error.empty()) {
+    sum.status = ExitStatus::output_error;
+    sum.error = loop.completed ? output_error : loop.error + "; then " + output_error;
+  } else if (!loop.completed) {
+    sum.status = loop.stop_status;
+    sum.error = loop.error;
+  } else if (loop.frames == 0) {
+    sum.status = ExitStatus::bad_input;
+    sum.error = run.sequence->path() + ": no frame could be read";
+    const auto& issues = run.sequence->issues();
+    if (!issues.empty())
+      sum.error += " (" + std::to_string(issues.size()) + " skipped; the first, frame " +
+                   std::to_string(issues.front().index) + ", " + issues.front().path + ": " + issues.front().reason + ")";
+  } else if (sum.enhancement_failures > 0 && sum.enhancement_failures == loop.enhancement_attempts) {
+    sum.status = ExitStatus::plugin_failure;
+    sum.error = "every enhancement failed (" + std::to_string(sum.enhancement_failures) + " of " +
+                std::to_string(loop.frames) + " frames went to the SLAM unenhanced)";
+  } else if (sum.init_time_s < 0) {
+    sum.status = ExitStatus::never_initialised;
+    sum.error = "the SLAM never initialised (init_failures in metrics.json says why)";
+  } else {
+    sum.status = ExitStatus::ok;
+    sum.error.clear();
+  }
 }
 
 void fill_summary(const aie::slam::Stats& stats, const aie::slam::Config& cfg, const OpenedRun& run,
@@ -236,39 +286,86 @@ void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
 }  // namespace
 
 FramesCsv::FramesCsv(const std::string& path) : file_(path) {
-  if (!file_) throw std::runtime_error(path + ": cannot write");
-  file_ << "index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
-           "contrast,confidence,error\n";
+  file_.append("index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
+               "contrast,confidence,error\n");
 }
 
 void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,
                       const aie::slam::TrackResult& tr) {
-  file_ << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ',' << csv_field(enh.label)
+  std::ostringstream row;
+  row << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ',' << csv_field(enh.label)
         << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms << ',' << slam_ms << ','
         << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
         << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << '\n';
+  file_.append(row.str());
 }
 
-void write_outputs(const OpenedRun& run, const FrameLoopResult& loop, const RunOptions& o, RunSummary& sum) {
+void write_trajectories(const OpenedRun& run) {
+  write_trajectory_files(run.out, run.slam->trajectory(), run.slam->keyframe_trajectory(), nullptr);
+}
+
+void write_outputs(OpenedRun& run, const FrameLoopResult& loop, const RunOptions& o, RunSummary& sum) {
   const auto& cfg = run.slam_config;
-  const auto stats = run.slam->stats();
+  std::string output_error;  // the first write that failed
+  auto attempt = [&](const auto& write) {
+    try {
+      write();
+    } catch (const std::exception& e) {
+      std::cerr << "aie run: " << e.what() << '\n';
+      if (output_error.empty()) output_error = e.what();
+    }
+  };
+  // After an exception in the SLAM its state may not be readable: what can
+  // be read is written, the rest is said.
+  aie::slam::Stats stats;
+  std::vector<aie::slam::StampedPose> traj, kf_traj;
+  std::vector<std::array<double, 3>> pts;
+  bool slam_readable = true;  // else the last checkpoint is kept rather than overwritten by nothing
+  try {
+    stats = run.slam->stats();
+    traj = run.slam->trajectory();
+    kf_traj = run.slam->keyframe_trajectory();
+    for (const auto& p : run.slam->map_points()) pts.push_back({p.x(), p.y(), p.z()});
+  } catch (const std::exception& e) {
+    slam_readable = false;
+    std::cerr << "aie run: the SLAM's results cannot be read: " << e.what() << '\n';
+  }
   if (stats.final_ba_skipped_maps > 0 && !o.quiet)
     std::cerr << "final BA skipped for " << stats.final_ba_skipped_maps << " map(s) with more than "
               << cfg.final_ba_max_keyframes << " keyframes (slam.final_ba_max_keyframes)\n";
-  const auto traj = run.slam->trajectory();
-  const auto kf_traj = run.slam->keyframe_trajectory();
-  const LargestMap largest = write_trajectories(run.out, traj, kf_traj);
+  const LargestMap largest = largest_map(traj);
   sum.frames_in_largest_map = largest.frames;
-  std::vector<std::array<double, 3>> pts;
-  for (const auto& p : run.slam->map_points()) pts.push_back({p.x(), p.y(), p.z()});
-  write_ply((run.out / "map.ply").string(), pts);
+  if (run.outputs.trajectory && slam_readable)
+    attempt([&] { write_trajectory_files(run.out, traj, kf_traj, &sum.files_written); });
+  if (run.outputs.map && slam_readable)
+    attempt([&] {
+      write_ply((run.out / "map.ply").string(), pts);
+      sum.files_written.push_back("map.ply");
+    });
+  if (run.frames_csv)
+    attempt([&] {
+      run.frames_csv->close();
+      sum.files_written.push_back("frames.csv");
+    });
 
   fill_summary(stats, cfg, run, loop, sum);
   JsonObject m = run_metrics(run, o, loop, stats, sum);
   if (!run.sequence->groundtruth_path().empty())
     evaluate_against_ground_truth(*run.sequence, traj, kf_traj, largest.id, sum, m);
+  decide_status(run, loop, output_error, sum);
+  m.add("completed", sum.completed)
+      .add("stop_reason", sum.stop_reason)
+      .add("exit_code", exit_code(sum.status))
+      .add("exit_status", exit_status_name(sum.status));
+  if (!sum.error.empty()) m.add("error", sum.error);
   sum.metrics_json = m.str();
-  std::ofstream((run.out / "metrics.json").string()) << sum.metrics_json << '\n';
+  try {
+    write_file_atomically((run.out / "metrics.json").string(), sum.metrics_json + "\n");
+    sum.files_written.push_back("metrics.json");
+  } catch (const std::exception& e) {
+    std::cerr << "aie run: " << e.what() << '\n';
+    decide_status(run, loop, output_error.empty() ? std::string(e.what()) : output_error, sum);
+  }
 }
 
 }  // namespace aie::pipeline

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,22 @@ namespace aie::pipeline {
 
 // Seconds of the windows of RunSummary::window_ate.
 constexpr double kErrorWindowS = 5.0;
+
+// How a run ended, as `aie run`'s exit code (the value) and metrics.json's
+// "exit_status" (exit_status_name) say it; the table is in the README.
+enum class ExitStatus : int {
+  ok = 0,                  // complete and initialised
+  error = 1,               // anything else: an exception in the SLAM
+  usage = 2,               // the command line (aie run itself never returns it)
+  bad_input = 3,           // mission, camera, dataset, a bad frame under --fail-on-bad-frame, no readable frame
+  never_initialised = 4,   // every frame went through, no map was ever made
+  plugin_failure = 5,      // a plugin failed under --strict, or every enhancement failed
+  output_error = 6,        // an output could not be written, or --out is in use
+  interrupted = 130,       // SIGINT (128 + 2, as shells report it)
+  terminated = 143,        // SIGTERM (128 + 15)
+};
+const char* exit_status_name(ExitStatus status);  // "ok", "bad_input", ...
+inline int exit_code(ExitStatus status) { return static_cast<int>(status); }
 
 struct RunOptions {
   std::string mission = "default";  // file or shipped name
@@ -29,13 +47,28 @@ struct RunOptions {
   bool deterministic = false;       // overrides the mission's slam.deterministic when set
   bool threaded_mapping = true;     // local mapping in its own thread (ignored when deterministic)
   int64_t max_frames = -1;
-  bool save_enhanced = false;       // enhanced/*.png
+  bool save_enhanced = false;       // enhanced/*.png, whatever the mission's outputs { enhanced_images } says
   bool quiet = false;
   bool progress = false;            // a live progress line on stderr
+  bool force = false;               // write into an --out that another run holds
+  // trajectory.txt and keyframes.txt are rewritten (atomically) at most this
+  // often during the run, so that a run killed outright leaves its track so
+  // far; 0: after every frame.
+  double checkpoint_interval_s = 1.0;
+  // Set to a signal number (SIGINT, SIGTERM) to stop the run at the next
+  // frame; it then writes what it has. Null: never asked.
+  const std::atomic<int>* stop_signal = nullptr;
 };
 
 struct RunSummary {
   std::string metrics_json;  // what metrics.json holds
+  // The frame loop reached the end of the sequence or max_frames; else
+  // stop_reason says why it stopped early ("interrupted", "bad_frame", ...).
+  bool completed = false;
+  std::string stop_reason;
+  ExitStatus status = ExitStatus::ok;
+  std::string error;                       // why status is not ok, in words
+  std::vector<std::string> files_written;  // in out_dir
   int frames_total = 0, frames_tracked = 0, frames_skipped = 0, enhancement_failures = 0;
   int frames_posed_after_init = 0;  // of frames_tracked: waited through by the initialiser, posed once a map existed
   double init_time_s = -1, tracking_duration_s = 0, fps = 0, peak_rss_mb = 0;
@@ -60,9 +93,27 @@ struct RunSummary {
   std::vector<std::pair<double, std::string>> frame_labels;  // (timestamp, label) per labelled frame
 };
 
-// Throws std::runtime_error (or MissionError / PluginError) for anything that
-// stops the run before it starts: a bad mission, a missing dataset or camera.
-// A sequence that never initialises ends normally, with the report saying so.
+// A run that gives no result. status says which kind (bad_input before the
+// first frame, interrupted, output_error...); when the run had started, the
+// outputs were written as far as they could be and `summary` says what they
+// hold (has_summary).
+struct RunError : std::runtime_error {
+  RunError(ExitStatus status, const std::string& message) : std::runtime_error(message), status(status) {}
+  explicit RunError(const RunSummary& summary)
+      : std::runtime_error(summary.error), status(summary.status), has_summary(true), summary(summary) {}
+  ExitStatus status;
+  bool has_summary = false;
+  RunSummary summary;
+};
+
+// Throws RunError when the run has no result: refused before its first frame
+// (a bad mission, dataset or camera, an output folder in use; nothing is
+// written), stopped early (a stop signal, a bad frame under
+// skip_bad_frames = false, a plugin failure under strict_plugins, an
+// exception in the SLAM, a failed write), no frame could be read, or an
+// output could not be written. Otherwise returns, and summary.status says
+// whether the result is usable: a sequence that never initialises, or whose
+// every enhancement failed, ends with that status and the report saying so.
 RunSummary run(const RunOptions& options);
 
 // Peak resident set size of this process, in MiB.

@@ -72,6 +72,7 @@ int run_simulate(int argc, char** argv) {
       "classifier-set", po::value<int>(&classifier_set),
       "write N single frames per class into normal/ lowlight/ turbid/ lowlight_turbid/")(
       "wide-variation", "classifier set: vary light, lamp and camera per frame (sets that carry over)")(
+      "camera-path", "with --wide-variation or --photos: also the camera's white balance and black pedestal")(
       "photos", po::value<std::vector<std::string>>(&photo_dirs)->multitoken(),
       "real photographs (files or folders) seen through the water model, K frames per class each")(
       "per-photo", po::value<int>(&per_photo)->default_value(0), "frames per class per photograph")(
@@ -107,6 +108,7 @@ int run_simulate(int argc, char** argv) {
     return 2;
   }
   o.wide_variation = vm.count("wide-variation") > 0;
+  o.camera_path = vm.count("camera-path") > 0;
   o.seed = seed;
   o.distortion = vm.count("distortion") > 0;
   o.write_depth = vm.count("depth") > 0;

@@ -525,3 +525,96 @@ TEST(SimClassifierSet, AWideSetVariesTheCaptureButKeepsTheClasses) {
   EXPECT_GT(changed / 3, 1.0);  // mean absolute change per pixel (sum of 3 channels, 8-bit)
   EXPECT_LT(dark, light * 0.7);
 }
+
+// The camera path balances a blue-green frame in linear light: full grey-world
+// strength makes the channel means equal and keeps the luminance, strength
+// above 1 turns it red-dominant, and a pedestal lifts black evenly.
+TEST(SimCapture, TheCameraPathWhiteBalancesAndLiftsBlack) {
+  cv::Mat frame(48, 64, CV_8UC3);
+  cv::RNG rng(3);
+  rng.fill(frame, cv::RNG::UNIFORM, cv::Scalar(90, 80, 40), cv::Scalar(130, 120, 70));  // BGR: blue-green water
+  const auto linear_means = [](const cv::Mat& bgr) {
+    cv::Mat f;
+    bgr.convertTo(f, CV_32FC3, 1.0 / 255);
+    cv::pow(f, 2.2, f);
+    return cv::mean(f);
+  };
+  const auto luminance = [](const cv::Scalar& m) { return 0.0722 * m[0] + 0.7152 * m[1] + 0.2126 * m[2]; };
+  CaptureVariation v;
+  v.white_balance = 1.0;
+  cv::Mat balanced = frame.clone();
+  apply_capture(balanced, v);
+  const cv::Scalar before = linear_means(frame), after = linear_means(balanced);
+  EXPECT_GT(before[0], 2.5 * before[2]);  // blue far above red at first
+  EXPECT_NEAR(after[2] / after[0], 1.0, 0.1);  // red as strong as blue after
+  EXPECT_NEAR(after[1] / after[0], 1.0, 0.1);
+  EXPECT_NEAR(luminance(after) / luminance(before), 1.0, 0.05);
+  v.white_balance = 1.4;
+  cv::Mat over = frame.clone();
+  apply_capture(over, v);
+  const cv::Scalar red = cv::mean(over);
+  EXPECT_GT(red[2], red[1]);
+  EXPECT_GT(red[2], red[0]);
+
+  CaptureVariation pedestal;
+  pedestal.black_level = 0.075;
+  cv::Mat black(48, 64, CV_8UC3, cv::Scalar::all(0));
+  apply_capture(black, pedestal);
+  EXPECT_NEAR(cv::mean(black)[0], 0.075 * 255, 1.0);
+  EXPECT_NEAR(cv::mean(black)[2], 0.075 * 255, 1.0);
+}
+
+// draw_camera_path leaves the other factors as drawn (the sets without it
+// stay reproducible) and keeps inside its documented ranges.
+TEST(SimCapture, TheCameraPathDrawKeepsTheOtherFactors) {
+  int balanced = 0, lifted = 0;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const CaptureVariation plain = draw_capture_variation(seed);
+    CaptureVariation v = plain;
+    draw_camera_path(seed * 7919, v);
+    EXPECT_EQ(v.exposure, plain.exposure);
+    EXPECT_EQ(v.lamp_gain, plain.lamp_gain);
+    EXPECT_EQ(v.lens_blur_px, plain.lens_blur_px);
+    EXPECT_EQ(v.jpeg_quality, plain.jpeg_quality);
+    EXPECT_LE(v.white_balance, 1.4);
+    EXPECT_LE(v.black_level, 0.075);
+    for (double g : v.wb_gain) {
+      EXPECT_GE(g, 0.8);
+      EXPECT_LE(g, 1.25);
+    }
+    balanced += v.white_balance > 0;
+    lifted += v.black_level > 0;
+  }
+  EXPECT_GT(balanced, 70);  // about half of 200 each
+  EXPECT_LT(balanced, 130);
+  EXPECT_GT(lifted, 70);
+  EXPECT_LT(lifted, 130);
+}
+
+// A wide set with the camera path keeps the wide set's classes and poses,
+// says so in meta.json, and is refused without --wide-variation.
+TEST(SimClassifierSet, TheCameraPathWidensAWideSet) {
+  const fs::path wide = temp_dir("sim_classifier_wide_only"), cam = temp_dir("sim_classifier_camera_path");
+  SimulateOptions o;
+  o.scale = 0.2;
+  o.wide_variation = true;
+  o.out_dir = wide.string();
+  simulate_classifier_set(o, 4);
+  o.camera_path = true;
+  o.out_dir = cam.string();
+  simulate_classifier_set(o, 4);
+  std::ifstream meta((cam / "meta.json").string());
+  const auto m = nlohmann::json::parse(meta);
+  EXPECT_EQ(m.value("classifier_set", nlohmann::json::object()).value("camera_path", nlohmann::json()), true) << m;
+  EXPECT_EQ(data_lines(wide / "index.csv"), data_lines(cam / "index.csv"));  // same poses, strengths, classes
+  int changed = 0;
+  for (int i = 0; i < 4; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    const cv::Mat a = cv::imread((wide / "normal" / name).string()), b = cv::imread((cam / "normal" / name).string());
+    changed += cv::norm(a, b, cv::NORM_L1) / a.total() > 1.0;
+  }
+  EXPECT_GE(changed, 2);
+  o.wide_variation = false;
+  EXPECT_THROW(simulate_classifier_set(o, 1), std::invalid_argument);
+}

@@ -66,6 +66,17 @@ CaptureVariation draw_capture_variation(std::uint64_t seed) {
   return v;
 }
 
+void draw_camera_path(std::uint64_t seed, CaptureVariation& v) {
+  Rng r(seed);
+  // Underwater frames are blue-green; a camera's grey-world white balance
+  // makes them neutral or, with a warm lamp in view, red-dominant.
+  v.white_balance = r.uniform() < 0.5 ? r.uniform(0.3, 1.4) : 0.0;
+  for (double& g : v.wb_gain) g = r.log_uniform(0.8, 1.25);
+  // A lifted black is the camera's as often as the water's: analogue video
+  // sits black at 7.5% (setup), and lens flare lifts it evenly.
+  v.black_level = r.uniform() < 0.5 ? r.uniform(0.0, 0.075) : 0.0;
+}
+
 WaterParams vary_water(const Condition& c, const CaptureVariation& v) {
   WaterParams w = c.to_params();
   w.ambient_level = std::pow(1.0 - c.darkness, v.daylight_falloff);
@@ -79,6 +90,37 @@ WaterParams vary_water(const Condition& c, const CaptureVariation& v) {
 
 void apply_capture(cv::Mat& bgr, const CaptureVariation& v) {
   if (bgr.empty() || bgr.type() != CV_8UC3) throw std::invalid_argument("apply_capture: wants an 8-bit BGR frame");
+  const bool balance = v.white_balance > 0 || v.wb_gain[0] != 1.0 || v.wb_gain[1] != 1.0 || v.wb_gain[2] != 1.0;
+  if (balance) {
+    // In linear light, as a camera balances before its tone curve; gains
+    // normalised to keep the frame's luminance.
+    cv::Mat lut_lin(1, 256, CV_32F);
+    for (int i = 0; i < 256; ++i) {
+      const double x = i / 255.0;
+      lut_lin.at<float>(i) = static_cast<float>(x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4));
+    }
+    cv::Mat lin(bgr.size(), CV_32FC3);
+    for (int y = 0; y < bgr.rows; ++y) {
+      const uchar* s = bgr.ptr<uchar>(y);
+      float* d = lin.ptr<float>(y);
+      for (int x = 0; x < 3 * bgr.cols; ++x) d[x] = lut_lin.at<float>(s[x]);
+    }
+    const cv::Scalar m = cv::mean(lin);
+    const double lum = 0.0722 * m[0] + 0.7152 * m[1] + 0.2126 * m[2];
+    double gain[3];
+    for (int c = 0; c < 3; ++c) {
+      const double awb = std::pow(lum / std::max(m[c], 1e-6), v.white_balance);
+      gain[c] = std::clamp(awb, 0.25, 4.0) * v.wb_gain[c];
+    }
+    const double kept = lum / std::max(1e-9, 0.0722 * gain[0] * m[0] + 0.7152 * gain[1] * m[1] + 0.2126 * gain[2] * m[2]);
+    for (int y = 0; y < bgr.rows; ++y) {
+      const float* s = lin.ptr<float>(y);
+      uchar* d = bgr.ptr<uchar>(y);
+      for (int x = 0; x < bgr.cols; ++x)
+        for (int c = 0; c < 3; ++c)
+          d[3 * x + c] = cv::saturate_cast<uchar>(255.0 * srgb(s[3 * x + c] * gain[c] * kept));
+    }
+  }
   if (v.black_level > 0 || v.vignetting > 0) {
     cv::Mat f;
     bgr.convertTo(f, CV_32FC3, 1.0 / 255);

@@ -179,6 +179,8 @@ constexpr double kDarkTurbidMin = 0.4;
 void simulate_classifier_set(const SimulateOptions& o, int per_class, const Progress& progress) {
   if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder given");
   if (per_class < 1) throw std::invalid_argument("simulate: --classifier-set needs N >= 1");
+  if (o.camera_path && !o.wide_variation)
+    throw std::invalid_argument("simulate: --camera-path widens --wide-variation; give both");
   const camera::PinholeCamera cam = make_camera(o);
   const fs::path out(o.out_dir);
   const ConditionClass classes[] = {ConditionClass::normal, ConditionClass::lowlight, ConditionClass::turbid,
@@ -223,7 +225,8 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     T.linear() = camera_orientation(heading, tilt * kPi / 180.0, rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08));
     T.translation() = Eigen::Vector3d(x, y, z);
     if (o.wide_variation) {
-      const auto variation = draw_capture_variation(derive_seed(o.seed, 4000000 + static_cast<std::uint64_t>(i)));
+      auto variation = draw_capture_variation(derive_seed(o.seed, 4000000 + static_cast<std::uint64_t>(i)));
+      if (o.camera_path) draw_camera_path(derive_seed(o.seed, 5000000 + static_cast<std::uint64_t>(i)), variation);
       renderer->render(T, vary_water(cond, variation), derive_seed(o.seed, 3000000 + static_cast<std::uint64_t>(i)),
                        frame);
       apply_capture(frame.image, variation);
@@ -247,7 +250,7 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
        << " \"darkness_ranges\": {\"dark\": [0.38, 0.92], \"light\": [0.0, 0.12]},"
        << " \"turbidity_ranges\": {\"turbid\": [0.27, 0.9], \"turbid_when_dark\": [" << kDarkTurbidMin
        << ", 0.9], \"clear\": [0.0, " << (o.wide_variation ? 0.12 : 0.08) << "]}, \"wide_variation\": "
-       << (o.wide_variation ? "true" : "false") << "},\n"
+       << (o.wide_variation ? "true" : "false") << ", \"camera_path\": " << (o.camera_path ? "true" : "false") << "},\n"
        << "  \"label_thresholds\": {\"darkness\": " << kLowlightThreshold << ", \"turbidity\": "
        << kTurbidThreshold << "}\n}\n";
 }
@@ -290,7 +293,9 @@ void simulate_photo_set(const SimulateOptions& o, const std::vector<std::string>
       cond.greenness = rng.uniform(0.0, 1.0);
       if (cond.label() != cls) throw std::logic_error("photo set: strength ranges disagree with labels");
       const double near_m = rng.uniform(0.5, 1.5), far_m = near_m + rng.uniform(0.2, 2.5);
-      const auto variation = draw_capture_variation(rng.next());
+      const std::uint64_t variation_seed = rng.next();
+      auto variation = draw_capture_variation(variation_seed);
+      if (o.camera_path) draw_camera_path(derive_seed(variation_seed, 1), variation);
       const cv::Mat img = photo_in_water(photo, cond, variation, near_m, far_m, rng.next());
       char name[64];
       std::snprintf(name, sizeof(name), "%s/%s/p%04zu_%02d.png", is_val[p] ? "val" : "train", class_name(cls), p,

@@ -27,17 +27,32 @@ struct CaptureVariation {
   double lens_blur_px = 0.0;      // Gaussian sigma of the optics, px at 640x480
   double vignetting = 0.0;        // light lost at the corners (0 none, 0.4 = 40%)
   int jpeg_quality = 0;           // 0: none; else re-encoded at this quality (recording compression)
+  // The camera's processing after the sensor (draw_camera_path): a grey-world
+  // auto white balance of this strength in linear light (0 none, 1 a neutral
+  // mean, above 1 over-corrected towards red), then these per-channel (BGR)
+  // gains (a white-balance preset that does not match the light).
+  double white_balance = 0.0;
+  double wb_gain[3] = {1.0, 1.0, 1.0};
 };
 
 // Draws the factors from ranges wide enough to cover other cameras and lamps
 // (host/sim/README.md, "Classifier sets that carry over").
 CaptureVariation draw_capture_variation(std::uint64_t seed);
 
+// Adds the camera's processing path to a drawn variation: on half of the
+// frames an auto white balance (strength 0.3-1.4), per-channel gains of
+// x0.8-1.25 on all, and on half of the frames a black pedestal of up to 7.5%
+// (analogue video's setup level, lens flare) in place of the black level.
+// Its own random stream, so the other factors stay as draw_capture_variation
+// drew them.
+void draw_camera_path(std::uint64_t seed, CaptureVariation& variation);
+
 // The condition's water parameters with the variation's light, lamp and
 // sensor applied.
 WaterParams vary_water(const Condition& condition, const CaptureVariation& variation);
 
-// Black level, vignetting, lens blur and compression on a rendered 8-bit BGR frame.
+// White balance, black level, vignetting, lens blur and compression on a
+// rendered 8-bit BGR frame.
 void apply_capture(cv::Mat& bgr, const CaptureVariation& variation);
 
 // A real photograph (8-bit BGR, taken as the scene's radiance in clear water

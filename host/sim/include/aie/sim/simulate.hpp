@@ -26,6 +26,9 @@ struct SimulateOptions {
   // (aie::sim::draw_capture_variation), and let clear water carry more haze
   // (turbidity up to 0.12, still clear of the 0.175 threshold).
   bool wide_variation = false;
+  // With wide_variation or a photo set: the camera's processing as well
+  // (aie::sim::draw_camera_path: white balance, black pedestal).
+  bool camera_path = false;
 };
 
 // Progress callback: (done, total).

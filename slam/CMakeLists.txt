@@ -13,6 +13,7 @@ if(TARGET aie_camera)
     src/data/frame.cpp
     src/data/keyframe.cpp
     src/data/map.cpp
+    src/data/keyframe_database.cpp
     src/feature/orb_extractor.cpp
     src/feature/orb_matcher.cpp
     src/geometry/two_view.cpp
@@ -23,10 +24,16 @@ if(TARGET aie_camera)
     src/module/trajectory_recorder.cpp
     src/module/tracking.cpp
     src/module/local_mapping.cpp
+    src/module/relocalizer.cpp
     src/log.cpp
     src/system.cpp)
   target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(aie_slam
-    PUBLIC aie_camera Eigen3::Eigen opencv_core
+    PUBLIC aie_camera aie_place Eigen3::Eigen opencv_core
     PRIVATE Ceres::ceres opencv_imgproc opencv_features2d opencv_calib3d Threads::Threads)
+  # Relocalisation's vocabulary when Config::vocabulary is empty: the shipped
+  # file in the source tree (build-tree runs), then where `install` puts it.
+  target_compile_definitions(aie_slam PRIVATE
+    AIE_SLAM_VOCABULARY_BUILD="${AIE_PLACE_VOCABULARY}"
+    AIE_SLAM_VOCABULARY_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/aie/vocabulary/orb_k10_L5.aievoc")
 endif()

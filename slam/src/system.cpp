@@ -1,13 +1,18 @@
 #include "aie/slam/system.hpp"
 
 #include <atomic>
+#include <filesystem>
+#include <map>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
 
+#include "aie/slam/data/keyframe_database.hpp"
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_extractor.hpp"
+#include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/relocalizer.hpp"
 #include "aie/slam/module/tracking.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 
@@ -44,8 +49,51 @@ Config checked(Config c) {
   if (c.init_ransac_iterations < 1) throw std::invalid_argument("slam config: init_ransac_iterations must be >= 1");
   if (c.init_feature_factor < 1 || c.init_feature_factor > 8)
     throw std::invalid_argument("slam config: init_feature_factor must be in [1, 8]");
+  if (!(c.relocalisation_window_s >= 0)) throw std::invalid_argument("slam config: relocalisation_window_s must be >= 0");
+  if (c.relocalisation_min_inliers < 10)
+    throw std::invalid_argument("slam config: relocalisation_min_inliers must be >= 10");
   if (c.deterministic) c.threaded = false;
   return c;
+}
+
+// One copy of each vocabulary per process: systems are often made one after
+// another (tests, benchmarks), and loading costs tens of milliseconds.
+Mutex vocabulary_cache_mutex;
+std::map<std::string, std::shared_ptr<const aie::place::Vocabulary>> vocabulary_cache
+    AIE_GUARDED_BY(vocabulary_cache_mutex);
+
+std::shared_ptr<const aie::place::Vocabulary> cached_vocabulary(const std::string& path) {
+  MutexLock lock(vocabulary_cache_mutex);
+  auto& slot = vocabulary_cache[path];
+  if (!slot) slot = std::make_shared<const aie::place::Vocabulary>(aie::place::Vocabulary::load(path));
+  return slot;
+}
+
+// The vocabulary relocalisation uses: Config::vocabulary, or the shipped one
+// from the build tree or the install; null when relocalisation is off or no
+// shipped file is found.
+std::shared_ptr<const aie::place::Vocabulary> load_vocabulary(const Config& c) {
+  if (c.relocalisation_window_s <= 0) return nullptr;
+  if (!c.vocabulary.empty()) {
+    try {
+      return cached_vocabulary(c.vocabulary);
+    } catch (const aie::place::VocabularyError& e) {
+      throw std::invalid_argument(std::string("slam config: vocabulary: ") + e.what());
+    }
+  }
+  for (const char* path : {AIE_SLAM_VOCABULARY_BUILD, AIE_SLAM_VOCABULARY_INSTALL}) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) continue;
+    try {
+      return cached_vocabulary(path);
+    } catch (const aie::place::VocabularyError& e) {
+      log::writef(log::Level::warn, "slam: %s; relocalisation is off", e.what());
+      return nullptr;
+    }
+  }
+  log::writef(log::Level::warn, "slam: no vocabulary at %s or %s; relocalisation is off", AIE_SLAM_VOCABULARY_BUILD,
+              AIE_SLAM_VOCABULARY_INSTALL);
+  return nullptr;
 }
 
 OrbParams orb_params(const Config& c, int feature_factor = 1) {
@@ -67,8 +115,12 @@ struct System::Impl {
         pyramid(std::make_shared<ScalePyramid>(config.levels, config.scale_factor)),
         extractor(orb_params(config)),
         init_extractor(orb_params(config, config.init_feature_factor)),
-        local_mapping(config, atlas, times),
-        tracking(config, atlas, local_mapping, cam.fps, times) {
+        vocabulary(load_vocabulary(config)),
+        database(vocabulary ? std::make_unique<KeyFrameDatabase>(vocabulary->word_count()) : nullptr),
+        relocalizer(vocabulary ? std::make_unique<Relocalizer>(*vocabulary, *database, config.relocalisation_min_inliers)
+                               : nullptr),
+        local_mapping(config, atlas, times, database.get(), vocabulary.get()),
+        tracking(config, atlas, local_mapping, cam.fps, times, relocalizer.get()) {
     local_mapping.start_thread();
   }
   Config config;
@@ -78,6 +130,10 @@ struct System::Impl {
   OrbExtractor init_extractor;  // more features while initialising (as ORB-SLAM does)
   StepTimes times;
   Atlas atlas;
+  // Declared before local mapping, whose thread adds to the database until it is joined.
+  std::shared_ptr<const aie::place::Vocabulary> vocabulary;
+  std::unique_ptr<KeyFrameDatabase> database;
+  std::unique_ptr<Relocalizer> relocalizer;
   LocalMapping local_mapping;
   Tracking tracking;
   uint64_t next_frame_id = 0;
@@ -112,7 +168,7 @@ TrackResult System::track(const cv::Mat& image, double timestamp, const FrameInf
     gray = image;
 
   auto features = std::make_shared<Features>();
-  const OrbExtractor& extractor = s.tracking.initialized() ? s.extractor : s.init_extractor;
+  const OrbExtractor& extractor = s.tracking.wants_init_features() ? s.init_extractor : s.extractor;
   {
     ScopedStep step(s.times, "extract_orb");
     extractor.extract(gray, features->keypoints, features->descriptors);
@@ -212,6 +268,7 @@ Stats System::stats() const {
   st.local_ba_aborted = impl_->local_mapping.local_ba_aborted();
   st.final_ba_skipped_maps = impl_->final_ba_skipped_maps;
   st.step_times_ms = impl_->times.totals();
+  st.keyframes_indexed = impl_->database ? static_cast<int>(impl_->database->size()) : 0;
   if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())
     st.mapping_wait_s = it->second.first / 1000.0;
   return st;

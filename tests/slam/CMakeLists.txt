@@ -10,7 +10,9 @@ target_link_libraries(aie_slam_testing PUBLIC aie_slam aie_camera opencv_core op
 aie_add_test(test_slam_unit
   SOURCES test_orb.cpp test_two_view.cpp test_optimize.cpp test_map.cpp
           test_keyframe_policy.cpp test_pre_init_poser.cpp test_trajectory_recorder.cpp test_log.cpp
+          test_keyframe_database.cpp
   LIBS aie_slam aie_slam_testing)
+target_compile_definitions(test_slam_unit PRIVATE AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")
 
 # The SLAM log through `aie`: --log-level on a short simulated run.
 aie_add_test(test_slam_cli SOURCES test_slam_cli.cpp LIBS Boost::filesystem)
@@ -20,6 +22,12 @@ endif()
 
 aie_add_test(test_slam_e2e
   SOURCES test_system_e2e.cpp
+  LIBS aie_slam aie_slam_testing
+  LABELS e2e)
+
+# Relocalisation after a kidnapping and a blackout (the rendered room, ~1 min).
+aie_add_test(test_relocalisation_e2e
+  SOURCES test_relocalisation_e2e.cpp
   LIBS aie_slam aie_slam_testing
   LABELS e2e)
 

@@ -5,6 +5,8 @@
 //   bench_slam --tum DIR [--camera YAML]  a TUM folder (rgb.txt, groundtruth.txt, camera.yaml)
 //   bench_slam --simulate DIR --frames N --condition normal --seed S
 //                                         renders a pool sequence with aie_sim into DIR first
+//   ... --blackout FROM:SECONDS           frames of that span replaced by black (relocalisation)
+//   ... --kidnap AT:TO                    after frame AT the sequence goes on from frame TO
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cstdio>
@@ -121,6 +123,8 @@ int main(int argc, char** argv) {
   bool orb_start = !defaults.pose_frames_before_init;
   int init_factor = defaults.init_feature_factor;
   double init_parallax = defaults.init_min_parallax_deg;
+  double reloc_window = defaults.relocalisation_window_s;
+  std::string blackout, kidnap;
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -155,6 +159,10 @@ int main(int argc, char** argv) {
       "keyframes near the frame's pose added to the local map (0: covisibility only)")(
       "revisit-distance", po::value(&revisit_distance)->default_value(revisit_distance),
       "how near, in median scene depths")(
+      "reloc-window", po::value(&reloc_window)->default_value(reloc_window),
+      "seconds a lost frame tries relocalisation before a new map (0: no relocalisation)")(
+      "blackout", po::value(&blackout), "FROM:SECONDS: the frames of that span (s from the start) are black")(
+      "kidnap", po::value(&kidnap), "AT:TO: after frame index AT the sequence goes on from frame index TO, timestamps continuing")(
       "rss-every", po::value(&rss_every)->default_value(0),
       "print RSS, keyframes and map points every N frames (memory over long runs)")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
@@ -213,7 +221,39 @@ int main(int argc, char** argv) {
       seq.truth = aie::slam::test::circle_trajectory(synthetic, camera.fps, 1.0, 20.0);
       for (const auto& p : seq.truth) seq.timestamps.push_back(p.timestamp);
     }
+    // A kidnapping replays the sequence out of order at the same frame rate:
+    // order[k] is the source frame of the k-th tracked one.
+    const std::vector<StampedPose> room_truth = seq.truth;  // by source frame (the room renders from it)
+    std::vector<size_t> order;
+    for (size_t i = 0; i < seq.timestamps.size(); ++i) order.push_back(i);
+    if (!kidnap.empty()) {
+      const auto colon = kidnap.find(':');
+      if (colon == std::string::npos) throw std::runtime_error("--kidnap: expected AT:TO");
+      const size_t at = std::stoul(kidnap.substr(0, colon)), to = std::stoul(kidnap.substr(colon + 1));
+      if (at >= order.size() || to >= order.size()) throw std::runtime_error("--kidnap: frame index out of range");
+      order.resize(at);
+      for (size_t i = to; i < seq.timestamps.size(); ++i) order.push_back(i);
+      const double dt = seq.timestamps.size() > 1 ? seq.timestamps[1] - seq.timestamps[0] : 0.05;
+      std::vector<StampedPose> truth;
+      for (size_t k = 0; k < order.size(); ++k) {
+        const double source_t = seq.timestamps[order[k]];
+        for (const auto& p : seq.truth)
+          if (std::abs(p.timestamp - source_t) < 1e-3) {
+            truth.push_back({seq.timestamps[0] + k * dt, p.T_world_cam, 0});
+            break;
+          }
+      }
+      seq.truth = truth;
+    }
+    double black_from = 0, black_to = -1;
+    if (!blackout.empty()) {
+      const auto colon = blackout.find(':');
+      if (colon == std::string::npos) throw std::runtime_error("--blackout: expected FROM:SECONDS");
+      black_from = std::stod(blackout.substr(0, colon));
+      black_to = black_from + std::stod(blackout.substr(colon + 1));
+    }
     aie::slam::Config config;
+    config.relocalisation_window_s = reloc_window;
     // --features given wins over the file's ORBextractor.nFeatures.
     config.features = vm["features"].defaulted() && settings.orb.features ? *settings.orb.features : features;
     config.levels = settings.orb.levels.value_or(config.levels);
@@ -239,27 +279,38 @@ int main(int argc, char** argv) {
     double track_seconds = 0;
     std::vector<double> per_frame_ms, per_frame_cpu_ms;
     const auto start = std::chrono::steady_clock::now();
-    for (size_t i = 0; i < seq.timestamps.size(); ++i) {
-      cv::Mat image = room ? room->render(camera, seq.truth[i].T_world_cam) : cv::imread(seq.images[i], color ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+    const double dt = seq.timestamps.size() > 1 ? seq.timestamps[1] - seq.timestamps[0] : 0.05;
+    int first_good_after_blackout = -1, back_after_blackout = -1;
+    for (size_t k = 0; k < order.size(); ++k) {
+      const size_t i = order[k];
+      const double t = kidnap.empty() ? seq.timestamps[i] : seq.timestamps[0] + k * dt;
+      cv::Mat image = room ? room->render(camera, room_truth[i].T_world_cam) : cv::imread(seq.images[i], color ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
       if (image.empty()) throw std::runtime_error(seq.images[i] + ": cannot read image");
       if (resize) cv::resize(image, image, cv::Size(camera.width, camera.height), 0, 0, cv::INTER_LINEAR);
+      const double since_start = t - seq.timestamps[0];
+      const bool black = since_start >= black_from && since_start < black_to;
+      if (black) image.setTo(0);
+      if (!black && black_to > 0 && since_start >= black_to && first_good_after_blackout < 0)
+        first_good_after_blackout = static_cast<int>(k);
       const auto t0 = std::chrono::steady_clock::now();
       const double cpu0 = thread_cpu_ms();
-      const auto r = slam.track(image, seq.timestamps[i]);
+      const auto r = slam.track(image, t);
+      if (first_good_after_blackout >= 0 && back_after_blackout < 0 && r.state == aie::slam::TrackingState::Ok)
+        back_after_blackout = static_cast<int>(k);
       per_frame_cpu_ms.push_back(thread_cpu_ms() - cpu0);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       per_frame_ms.push_back(ms);
       track_seconds += ms / 1000.0;
-      if (rss_every > 0 && (i + 1) % rss_every == 0) {
+      if (rss_every > 0 && (k + 1) % rss_every == 0) {
         const auto st = slam.stats();
-        std::printf("rss frame %zu t %.1f s: rss %.1f MB peak %.1f MB keyframes %d (culled %d) map_points %d\n", i + 1,
-                    seq.timestamps[i] - seq.timestamps[0], current_rss_mb(), peak_rss_mb(), st.keyframes,
+        std::printf("rss frame %zu t %.1f s: rss %.1f MB peak %.1f MB keyframes %d (culled %d) map_points %d\n", k + 1,
+                    t - seq.timestamps[0], current_rss_mb(), peak_rss_mb(), st.keyframes,
                     st.keyframes_culled, st.map_points);
         std::fflush(stdout);
       }
-      if (tty && (i % 10 == 0 || i + 1 == seq.timestamps.size())) {
-        const double fps = (i + 1) / track_seconds;
-        std::fprintf(stderr, "\rframe %zu/%zu  %.1f fps  state %s  inliers %d   ", i + 1, seq.timestamps.size(), fps,
+      if (tty && (k % 10 == 0 || k + 1 == order.size())) {
+        const double fps = (k + 1) / track_seconds;
+        std::fprintf(stderr, "\rframe %zu/%zu  %.1f fps  state %s  inliers %d   ", k + 1, order.size(), fps,
                      aie::slam::to_string(r.state), r.inliers);
       }
     }
@@ -282,6 +333,15 @@ int main(int argc, char** argv) {
       std::printf("step %-28s %8.1f ms total %6d calls %7.2f ms/call\n", step.c_str(), t.first, t.second, t.first / std::max(1, t.second));
     for (const auto& [reason, n] : stats.init_failures) std::printf("init_failure %-20s %d\n", reason.c_str(), n);
     std::printf("init_all_level_attempts %d\n", stats.init_all_level_attempts);
+    std::printf("relocalisations      %zu (attempts %d, keyframes indexed %d)\n", stats.relocalisations.size(),
+                stats.relocalisation_attempts, stats.keyframes_indexed);
+    for (const auto& e : stats.relocalisations)
+      std::printf("relocalisation       at %.2f s into map %llu%s after %d frames (%.2f s) lost\n", e.timestamp,
+                  static_cast<unsigned long long>(e.map_id), e.other_map ? " (another map)" : "", e.frames_lost,
+                  e.seconds_lost);
+    if (first_good_after_blackout >= 0)
+      std::printf("blackout_return_s    %s\n", back_after_blackout < 0 ? "never"
+                  : std::to_string((back_after_blackout - first_good_after_blackout) * dt).c_str());
     std::printf("track_ms_median      %.1f wall, %.1f cpu of the tracking thread\n", per_frame_ms[per_frame_ms.size() / 2],
                 per_frame_cpu_ms[per_frame_cpu_ms.size() / 2]);
     std::printf("track_fps            %.1f (track() calls only; wall incl. rendering %.1f s)\n", stats.frames / track_seconds, wall);

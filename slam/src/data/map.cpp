@@ -122,6 +122,11 @@ std::shared_ptr<Map> Atlas::active_map() const {
   return active_;
 }
 
+void Atlas::set_active(const std::shared_ptr<Map>& map) {
+  MutexLock lock(mutex_);
+  active_ = map;
+}
+
 std::vector<std::shared_ptr<Map>> Atlas::maps() const {
   MutexLock lock(mutex_);
   return maps_;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <unordered_set>
 
 #include "aie/slam/data/keyframe.hpp"
 #include "aie/slam/data/map.hpp"
@@ -256,6 +257,115 @@ int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio) {
   for (size_t j = 0; j < fr.size(); ++j) {
     if (source[j] < 0) continue;
     frame.map_points[j] = keyframe.map_points[source[j]];
+    frame.outlier[j] = false;
+    ++n;
+  }
+  return n;
+}
+
+int search_by_bow(const KeyFrame& keyframe, const aie::place::FeatureVector& keyframe_direct, Frame& frame,
+                  double ratio) {
+  std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+  std::fill(frame.outlier.begin(), frame.outlier.end(), false);
+  if (!keyframe.features || !frame.words) return 0;
+  const Features& kf = *keyframe.features;
+  const Features& fr = *frame.features;
+  const aie::place::FeatureVector& frame_direct = frame.words->direct;
+  std::vector<int> best_for_frame(fr.size(), std::numeric_limits<int>::max());
+  std::vector<int> source(fr.size(), -1);
+  // Both indexes are ordered by node: walk them together.
+  auto a = keyframe_direct.begin(), b = frame_direct.begin();
+  while (a != keyframe_direct.end() && b != frame_direct.end()) {
+    if (a->first < b->first) {
+      ++a;
+      continue;
+    }
+    if (b->first < a->first) {
+      ++b;
+      continue;
+    }
+    for (unsigned int i : a->second) {
+      if (i >= keyframe.map_points.size()) continue;
+      const auto& mp = keyframe.map_points[i];
+      if (!mp || mp->bad) continue;
+      const uchar* d1 = kf.descriptors.ptr<uchar>(static_cast<int>(i));
+      int best = std::numeric_limits<int>::max(), second = best, best_j = -1;
+      for (unsigned int j : b->second) {
+        const int d = distance_rows(d1, fr.descriptors.ptr<uchar>(static_cast<int>(j)));
+        if (d < best) {
+          second = best;
+          best = d;
+          best_j = static_cast<int>(j);
+        } else if (d < second) {
+          second = d;
+        }
+      }
+      if (best_j < 0 || best > kMatchThresholdLow || best >= ratio * second) continue;
+      if (best < best_for_frame[best_j]) {
+        best_for_frame[best_j] = best;
+        source[best_j] = static_cast<int>(i);
+      }
+    }
+    ++a;
+    ++b;
+  }
+  std::vector<float> diffs(fr.size(), -1.0f);
+  for (size_t j = 0; j < fr.size(); ++j)
+    if (source[j] >= 0) diffs[j] = angle_difference(kf.keypoints[source[j]].angle, fr.keypoints[j].angle);
+  for (int j : rotation_consistency_outliers(diffs)) source[j] = -1;
+  int n = 0;
+  for (size_t j = 0; j < fr.size(); ++j) {
+    if (source[j] < 0) continue;
+    frame.map_points[j] = keyframe.map_points[source[j]];
+    ++n;
+  }
+  return n;
+}
+
+int search_by_projection(Frame& frame, const KeyFrame& keyframe, double radius_px, int max_distance) {
+  if (!keyframe.features) return 0;
+  std::unordered_set<const MapPoint*> already;
+  for (const auto& mp : frame.map_points)
+    if (mp) already.insert(mp.get());
+  const Features& kf = *keyframe.features;
+  const Features& cur = *frame.features;
+  const CameraGeometry& cam = *frame.camera;
+  const ScalePyramid& pyr = *frame.pyramid;
+  const Eigen::Vector3d center = frame.camera_center();
+  std::vector<int> chosen(cur.size(), -1);
+  std::vector<int> chosen_distance(cur.size(), std::numeric_limits<int>::max());
+  for (size_t i = 0; i < keyframe.map_points.size(); ++i) {
+    const auto& mp = keyframe.map_points[i];
+    if (!mp || mp->bad || already.count(mp.get())) continue;
+    const Eigen::Vector3d pc = frame.T_cw * mp->position;
+    if (pc.z() <= 0) continue;
+    const Eigen::Vector2d px = cam.project(pc);
+    if (!cam.in_image(px)) continue;
+    const double dist = (mp->position - center).norm();
+    if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
+    const int level = mp->predict_level(dist, pyr);
+    const double r = radius_px * pyr.scale[level];
+    int best = std::numeric_limits<int>::max(), best_j = -1;
+    for (int j : cur.grid.query(px.x(), px.y(), r, std::max(0, level - 1), level + 1, cur.undistorted, cur.keypoints)) {
+      if (frame.map_points[j]) continue;
+      const int d = descriptor_distance(mp->descriptor, cur.descriptors.row(j));
+      if (d < best) {
+        best = d;
+        best_j = j;
+      }
+    }
+    if (best_j < 0 || best > max_distance || best >= chosen_distance[best_j]) continue;
+    chosen[best_j] = static_cast<int>(i);
+    chosen_distance[best_j] = best;
+  }
+  std::vector<float> diffs(cur.size(), -1.0f);
+  for (size_t j = 0; j < cur.size(); ++j)
+    if (chosen[j] >= 0) diffs[j] = angle_difference(kf.keypoints[chosen[j]].angle, cur.keypoints[j].angle);
+  for (int j : rotation_consistency_outliers(diffs)) chosen[j] = -1;
+  int n = 0;
+  for (size_t j = 0; j < cur.size(); ++j) {
+    if (chosen[j] < 0) continue;
+    frame.map_points[j] = keyframe.map_points[chosen[j]];
     frame.outlier[j] = false;
     ++n;
   }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "aie/slam/data/keyframe_database.hpp"
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/geometry/two_view.hpp"
@@ -44,8 +45,14 @@ bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers, do
   return point_coverage(*keyframe.features, keyframe.map_points, nullptr, &keyframe, min_other_observers).exceeds(ratio);
 }
 
-LocalMapping::LocalMapping(const Config& config, Atlas& atlas, StepTimes& times)
-    : config_(config), atlas_(atlas), times_(times), threaded_(config.threaded && !config.deterministic) {}
+LocalMapping::LocalMapping(const Config& config, Atlas& atlas, StepTimes& times, KeyFrameDatabase* database,
+                           const aie::place::Vocabulary* vocabulary)
+    : config_(config),
+      atlas_(atlas),
+      times_(times),
+      database_(vocabulary ? database : nullptr),
+      vocabulary_(vocabulary),
+      threaded_(config.threaded && !config.deterministic) {}
 
 LocalMapping::~LocalMapping() { stop(); }
 
@@ -151,6 +158,7 @@ void LocalMapping::process(const Job& job) {
     }
     cull_recent_points(map, kf);
   }
+  index_keyframe(job);
   {
     ScopedStep step(times_, "lm_create_points");
     create_new_points(map, kf);
@@ -171,6 +179,24 @@ void LocalMapping::process(const Job& job) {
     if (!kf.bad) cull_keyframes(map, kf);
   }
   ++processed_;
+}
+
+void LocalMapping::index_keyframe(const Job& job) {
+  if (!database_) return;
+  std::shared_ptr<const Features> features;
+  {
+    MapLock lock(job.map->mutex);
+    if (job.keyframe->bad || job.keyframe->words) return;
+    features = job.keyframe->features;
+  }
+  if (!features) return;
+  // The words are computed without the lock (the features are immutable), so tracking is not held up.
+  ScopedStep step(times_, "lm_keyframe_words");
+  std::shared_ptr<const ViewWords> words = compute_words(*vocabulary_, features->descriptors);
+  MapLock lock(job.map->mutex);
+  if (job.keyframe->bad) return;  // culled meanwhile: its removal from the database must not be undone
+  job.keyframe->words = words;
+  database_->add(job.map, job.keyframe, words);
 }
 
 void LocalMapping::cull_recent_points(Map& map, const KeyFrame& keyframe) {
@@ -329,7 +355,9 @@ void LocalMapping::local_bundle_adjustment(Map& map, KeyFrame& kf) {
 void LocalMapping::cull_keyframes(Map& map, KeyFrame& kf) {
   for (KeyFrame* candidate : kf.best_covisibles(-1)) {
     if (candidate->id == map.origin_keyframe_id || candidate->bad) continue;
-    if (is_redundant_keyframe(*candidate)) map.erase_keyframe(candidate);
+    if (!is_redundant_keyframe(*candidate)) continue;
+    map.erase_keyframe(candidate);
+    if (database_ && candidate->bad) database_->erase(candidate->id);
   }
 }
 

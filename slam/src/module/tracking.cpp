@@ -7,6 +7,7 @@
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/relocalizer.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 
 namespace aie::slam {
@@ -32,14 +33,16 @@ const char* to_string(InitFailure reason) {
   return "unknown";
 }
 
-Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times)
+Tracking::Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times,
+                   const Relocalizer* relocalizer)
     : config_(config),
       times_(times),
       atlas_(atlas),
       local_mapping_(local_mapping),
       keyframe_policy_(config, fps),
       poser_(config),
-      initializer_(config) {
+      initializer_(config),
+      relocalizer_(config.relocalisation_window_s > 0 ? relocalizer : nullptr) {
   atlas_.create_map();
 }
 
@@ -57,7 +60,16 @@ TrackResult Tracking::track(Frame frame) {
   const TrackingState before = state_;
 
   if (state_ != TrackingState::Ok) {
-    result = initialize(frame);
+    // While lost, and until a new map has started, relocalisation comes first.
+    const bool relocalized = relocalizer_ && lost_once_ && relocalize(frame, result);
+    if (relocalized) {
+    } else if (state_ == TrackingState::Lost) {
+      result.state = TrackingState::Lost;
+      add_record(frame, false);
+      if (frame.timestamp - lost_timestamp_ >= config_.relocalisation_window_s) start_new_map();
+    } else {
+      result = initialize(frame);
+    }
     result.features = static_cast<int>(frame.size());
   } else {
     std::shared_ptr<Map> map = atlas_.active_map();
@@ -90,7 +102,11 @@ TrackResult Tracking::track(Frame frame) {
       result.has_pose = true;
       result.T_world_cam = frame.T_cw.inverse();
       result.inliers = inliers;
-      const KeyframeDecision decision = decide_keyframe(frame, inliers);
+      // No keyframe for a while after a relocalisation into a grown map (ORB-SLAM's rule).
+      KeyframeDecision decision;
+      if (!(recently_relocalized(frame) && atlas_.active_map()->keyframes().size() >
+                                               static_cast<size_t>(keyframe_policy_.max_frames_between_keyframes())))
+        decision = decide_keyframe(frame, inliers);
       if (decision.interrupt_local_ba) local_mapping_.interrupt_ba();
       if (decision.action == KeyframeDecision::Action::InsertAfterMapping) {
         ScopedStep step(times_, kWaitForMappingStep);
@@ -114,16 +130,95 @@ TrackResult Tracking::track(Frame frame) {
       lock.unlock();
       result.state = TrackingState::Lost;
       add_record(frame, false);
-      start_new_map();
+      lost(frame);
     }
   }
+  if (result.has_pose) result.map_id = static_cast<int64_t>(atlas_.active_map()->id);
   recorder_.count_frame(frame.timestamp, before, result.state, static_cast<int>(atlas_.map_count()));
   return result;
 }
 
+void Tracking::lost(const Frame& frame) {
+  lost_once_ = true;
+  lost_frame_id_ = frame.id;
+  lost_timestamp_ = frame.timestamp;
+  lost_map_id_ = atlas_.active_map()->id;
+  has_velocity_ = false;
+  if (!relocalizer_) {
+    start_new_map();
+    return;
+  }
+  state_ = TrackingState::Lost;
+}
+
+bool Tracking::relocalize(Frame& frame, TrackResult& result) {
+  ScopedStep step(times_, "relocalisation");
+  const std::vector<KeyFrameDatabase::Candidate> candidates = relocalizer_->candidates(frame);
+  if (frame.words) recorder_.count_relocalisation_attempt();
+  for (const KeyFrameDatabase::Candidate& candidate : candidates) {
+    MapLock lock(candidate.map->mutex);
+    const Relocalizer::Attempt attempt = relocalizer_->try_candidate(frame, candidate);
+    if (log::enabled(log::Level::debug))
+      log::writef(log::Level::debug, "relocalisation frame %llu, keyframe %llu of map %llu (score %.3f): %d BoW matches, %d PnP inliers, %d after the search%s",
+                  static_cast<unsigned long long>(frame.id), static_cast<unsigned long long>(candidate.keyframe->id),
+                  static_cast<unsigned long long>(candidate.map->id), candidate.accumulated, attempt.bow_matches,
+                  attempt.pnp_inliers, attempt.inliers, attempt.accepted ? ", accepted" : "");
+    if (!attempt.accepted) continue;
+    // The local map has the last word: it needs relocalisation_min_inliers too.
+    const std::shared_ptr<Map> previous = atlas_.active_map();
+    atlas_.set_active(candidate.map);
+    reference_keyframe_ = candidate.keyframe;
+    const bool was_relocalized = relocalized_once_;
+    const uint64_t was_frame = last_relocalized_frame_id_;
+    relocalized_once_ = true;
+    last_relocalized_frame_id_ = frame.id;
+    int inliers = 0;
+    if (!track_local_map(frame, inliers) || !reference_keyframe_ || reference_keyframe_->bad) {
+      atlas_.set_active(previous);
+      relocalized_once_ = was_relocalized;
+      last_relocalized_frame_id_ = was_frame;
+      reference_keyframe_.reset();
+      std::fill(frame.map_points.begin(), frame.map_points.end(), nullptr);
+      std::fill(frame.outlier.begin(), frame.outlier.end(), false);
+      continue;
+    }
+    for (size_t i = 0; i < frame.size(); ++i)
+      if (frame.outlier[i]) frame.map_points[i].reset();
+    const TrackingState before = state_;
+    state_ = TrackingState::Ok;
+    new_map_pending_ = false;
+    initializer_.reset();
+    poser_.clear();
+    has_velocity_ = false;
+    frame.reference_keyframe = reference_keyframe_;
+    last_ref_pose_at_track_ = reference_keyframe_->T_cw;
+    add_record(frame, true, frame.T_cw * last_ref_pose_at_track_.inverse());
+    last_frame_ = frame;
+    Relocalisation r;
+    r.timestamp = frame.timestamp;
+    r.frames_lost = static_cast<int>(frame.id - lost_frame_id_);
+    r.seconds_lost = frame.timestamp - lost_timestamp_;
+    r.map_id = candidate.map->id;
+    r.other_map = candidate.map->id != lost_map_id_;
+    recorder_.count_relocalisation(r);
+    log::writef(log::Level::info, "relocalised frame %llu in map %llu after %d frames lost (%s state)",
+                static_cast<unsigned long long>(frame.id), static_cast<unsigned long long>(candidate.map->id),
+                r.frames_lost, to_string(before));
+    result = TrackResult();
+    result.state = TrackingState::Ok;
+    result.has_pose = true;
+    result.T_world_cam = frame.T_cw.inverse();
+    result.inliers = inliers;
+    result.relocalized = true;
+    return true;
+  }
+  return false;
+}
+
 void Tracking::start_new_map() {
-  // Part 2 will try relocalisation first; for now a fresh map is started.
-  atlas_.create_map();
+  // The map itself is created when the initialiser succeeds, so that a
+  // relocalisation before then leaves no empty map behind.
+  new_map_pending_ = true;
   state_ = TrackingState::NotInitialized;
   initializer_.reset();
   poser_.clear();
@@ -195,6 +290,10 @@ TrackResult Tracking::initialize(Frame& frame) {
 }
 
 bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Attempt& attempt) {
+  if (new_map_pending_) {
+    atlas_.create_map();
+    new_map_pending_ = false;
+  }
   std::shared_ptr<Map> map = atlas_.active_map();
   MapLock lock(map->mutex);
   map->clear();
@@ -396,7 +495,10 @@ bool Tracking::track_local_map(Frame& frame, int& inliers) {
     ++mp->found;
     if (!mp->observations.empty()) ++inliers;
   }
-  return inliers >= config_.min_tracked_inliers;
+  // Right after a relocalisation the local map must confirm it with more (ORB-SLAM's rule).
+  const int needed = recently_relocalized(frame) ? std::max(config_.min_tracked_inliers, config_.relocalisation_min_inliers)
+                                                 : config_.min_tracked_inliers;
+  return inliers >= needed;
 }
 
 KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) const {

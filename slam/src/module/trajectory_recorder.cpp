@@ -60,6 +60,16 @@ void TrajectoryRecorder::count_init_failure(InitFailure reason) {
   ++stats_.init_failures[to_string(reason)];
 }
 
+void TrajectoryRecorder::count_relocalisation_attempt() {
+  MutexLock lock(mutex_);
+  ++stats_.relocalisation_attempts;
+}
+
+void TrajectoryRecorder::count_relocalisation(const Relocalisation& relocalisation) {
+  MutexLock lock(mutex_);
+  stats_.relocalisations.push_back(relocalisation);
+}
+
 void TrajectoryRecorder::count_all_level_attempt() {
   MutexLock lock(mutex_);
   ++stats_.init_all_level_attempts;

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 
 namespace aie::slam {
 
@@ -68,6 +69,20 @@ struct Config {
   int revisit_keyframes = 10;
   double revisit_distance = 1.0;
   double revisit_max_angle_deg = 30;
+  // Relocalisation (docs/design/0015-relocalisation.md)
+  // A lost frame is relocalised against the keyframes of every map for this
+  // long (dataset time) before a new map is started; until the new map has
+  // started, each frame still tries relocalisation before the initialiser,
+  // so a long blackout returns to the old map too. 0: no relocalisation, a
+  // new map at once (the behaviour before place recognition).
+  double relocalisation_window_s = 1.0;
+  // Inliers a relocalised pose needs after the guided search, and the local
+  // map during the window after it (ORB-SLAM3's 50).
+  int relocalisation_min_inliers = 50;
+  // The bag-of-words vocabulary file (slam/place); empty: the shipped
+  // orb_k10_L5.aievoc of the build tree or the install, and no relocalisation
+  // (with a warning) where neither is found. A file named here must load.
+  std::string vocabulary;
   // Local mapping
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -23,6 +24,17 @@ struct TrackResult {
   int inliers = 0;   // map points matched and kept by the pose optimisation
   bool new_keyframe = false;
   bool initialized_now = false;  // this frame completed an initialisation
+  bool relocalized = false;      // this frame was relocalised after a loss
+  int64_t map_id = -1;           // the map the pose is in; -1 without a pose
+};
+
+// One return from a loss by relocalisation (Config::relocalisation_window_s).
+struct Relocalisation {
+  double timestamp = 0;     // of the relocalised frame
+  int frames_lost = 0;      // frames from the one that lost track to this one, that one included
+  double seconds_lost = 0;  // dataset time from the loss
+  uint64_t map_id = 0;      // the map it returned to
+  bool other_map = false;   // not the map that was lost (an older one)
 };
 
 struct Stats {
@@ -45,6 +57,9 @@ struct Stats {
   std::map<std::string, int> init_failures;  // by reason (to_string(InitFailure))
   int init_all_level_attempts = 0;  // two-view attempts matched over every level (Config::init_all_levels_fallback)
   std::map<std::string, std::pair<double, int>> step_times_ms;  // step -> (total wall ms, calls)
+  std::vector<Relocalisation> relocalisations;  // every return from a loss, in order
+  int relocalisation_attempts = 0;  // frames that queried the keyframe database
+  int keyframes_indexed = 0;        // keyframes in the keyframe database (every map)
 };
 
 // What the caller knows of a frame that the pixels do not say.

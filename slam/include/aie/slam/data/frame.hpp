@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/camera_geometry.hpp"
 
 namespace aie::slam {
@@ -41,6 +42,15 @@ struct Features {
   size_t size() const { return keypoints.size(); }
 };
 
+// A view's bag of words and its direct index (descriptors grouped by their
+// vocabulary node kWordsLevelsUp levels above the words), computed once.
+struct ViewWords {
+  aie::place::BowVector bow;
+  aie::place::FeatureVector direct;
+};
+// ORB-SLAM's direct-index level: with our 5-level vocabulary, depth 2.
+constexpr int kWordsLevelsUp = 3;
+
 struct Frame {
   uint64_t id = 0;
   double timestamp = 0;
@@ -52,6 +62,7 @@ struct Frame {
   Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();  // world -> camera
   std::shared_ptr<KeyFrame> reference_keyframe;
   bool enhanced = false;  // FrameInfo::enhanced
+  std::shared_ptr<const ViewWords> words;  // computed only where needed (relocalisation)
 
   size_t size() const { return features ? features->size() : 0; }
   Eigen::Vector3d camera_center() const { return T_cw.inverse().translation(); }

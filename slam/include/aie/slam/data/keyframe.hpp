@@ -48,6 +48,9 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   uint64_t marked_for_local_ba AIE_GUARDED_BY(map_data) = UINT64_MAX;  // scratch marks of the modules
   uint64_t marked_for_fuse AIE_GUARDED_BY(map_data) = UINT64_MAX;
   uint64_t marked_for_tracking AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  // Set once by local mapping when it takes the keyframe (the keyframe
+  // database indexes the same words); null before.
+  std::shared_ptr<const ViewWords> words AIE_GUARDED_BY(map_data);
 
   Eigen::Vector3d camera_center() const AIE_REQUIRES(map_data) { return T_cw.inverse().translation(); }
   // Current world->camera pose, through the parent chain when culled.

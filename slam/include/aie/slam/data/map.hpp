@@ -64,6 +64,8 @@ class Atlas {
   // Starts a new map and makes it the active one.
   std::shared_ptr<Map> create_map() AIE_EXCLUDES(mutex_);
   std::shared_ptr<Map> active_map() const AIE_EXCLUDES(mutex_);
+  // Makes an existing map the active one again (relocalised into it).
+  void set_active(const std::shared_ptr<Map>& map) AIE_EXCLUDES(mutex_);
   // A copy, in the order of creation.
   std::vector<std::shared_ptr<Map>> maps() const AIE_EXCLUDES(mutex_);
   size_t map_count() const AIE_EXCLUDES(mutex_);

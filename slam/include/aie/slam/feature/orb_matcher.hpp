@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/map_lock.hpp"
 
 namespace aie::slam {
@@ -53,6 +54,20 @@ int search_by_projection(Frame& current, const std::vector<std::shared_ptr<MapPo
 // Brute-force descriptor matching of a keyframe's points against a frame, with
 // a ratio test and orientation check (stands in for bag-of-words matching).
 int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio = 0.7) AIE_REQUIRES(map_data);
+
+// Bag-of-words matching for relocalisation (ORB-SLAM's SearchByBoW): a
+// keyframe's points against the frame's features under the same vocabulary
+// node (the direct indexes, kWordsLevelsUp), Hamming <= kMatchThresholdLow,
+// ratio test and orientation check. Fills frame.map_points (cleared first).
+int search_by_bow(const KeyFrame& keyframe, const aie::place::FeatureVector& keyframe_direct, Frame& frame,
+                  double ratio = 0.75) AIE_REQUIRES(map_data);
+
+// The keyframe's points that the frame has not matched yet, projected with
+// frame.T_cw and matched to its free keypoints within radius_px (scaled by
+// the predicted level) at Hamming <= max_distance, with the orientation
+// check: relocalisation's guided search. Returns the matches added.
+int search_by_projection(Frame& frame, const KeyFrame& keyframe, double radius_px, int max_distance)
+    AIE_REQUIRES(map_data);
 
 // Unmatched features of kf1 and kf2 consistent with the fundamental matrix
 // F12 (x1^T F12 x2 = 0). Returns pairs (i1, i2).

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "aie/place/vocabulary.hpp"
 #include "aie/slam/config.hpp"
 #include "aie/slam/data/map_lock.hpp"
 #include "aie/slam/thread_annotations.hpp"
@@ -25,6 +26,7 @@ class MapPoint;
 struct Features;
 class Map;
 class Atlas;
+class KeyFrameDatabase;
 
 // How many of a view's points (those not flagged as outliers) are covered:
 // seen by at least `min_observers` keyframes other than `self` at the same or
@@ -49,7 +51,10 @@ bool is_redundant_keyframe(const KeyFrame& keyframe, int min_other_observers = k
 
 class LocalMapping {
  public:
-  LocalMapping(const Config& config, Atlas& atlas, StepTimes& times);
+  // With a database (and its vocabulary), every keyframe taken gets its words
+  // and is indexed, and every keyframe culled is removed from it.
+  LocalMapping(const Config& config, Atlas& atlas, StepTimes& times, KeyFrameDatabase* database = nullptr,
+               const aie::place::Vocabulary* vocabulary = nullptr);
   ~LocalMapping();  // stop()
 
   void start_thread() AIE_EXCLUDES(queue_mutex_);  // no-op in synchronous mode
@@ -85,6 +90,7 @@ class LocalMapping {
   bool pop(Job& job, bool wait) AIE_EXCLUDES(queue_mutex_);
   void finish_job() AIE_EXCLUDES(queue_mutex_);  // clears busy_, wakes wait_until_idle()
   void process(const Job& job) AIE_EXCLUDES(map_data);
+  void index_keyframe(const Job& job) AIE_EXCLUDES(map_data);
   void cull_recent_points(Map& map, const KeyFrame& keyframe) AIE_REQUIRES(map_data);
   void create_new_points(Map& map, KeyFrame& keyframe) AIE_EXCLUDES(map_data);
   void fuse_with_neighbours(Map& map, KeyFrame& keyframe) AIE_REQUIRES(map_data);
@@ -94,6 +100,8 @@ class LocalMapping {
   Config config_;
   Atlas& atlas_;
   StepTimes& times_;
+  KeyFrameDatabase* database_;
+  const aie::place::Vocabulary* vocabulary_;
   bool threaded_;
   // Taken under the map mutex (tracking inserts and asks how busy local
   // mapping is while it holds the map), never the other way round.

@@ -2,8 +2,9 @@
 // from the constant-velocity model (or the reference keyframe), refined against
 // the local map. KeyframePolicy decides on keyframes, PreInitPoser poses the
 // frames that came before the map, TrajectoryRecorder keeps every frame's
-// record. After a loss a new map is started (relocalisation and map merging
-// come with part 2).
+// record. After a loss the Relocalizer tries every frame against the keyframes
+// of every map for Config::relocalisation_window_s, then a new map is started
+// (and relocalisation is still tried before each initialisation attempt).
 #pragma once
 
 #include <memory>
@@ -25,13 +26,19 @@ namespace aie::slam {
 inline constexpr const char* kWaitForMappingStep = "track_wait_for_mapping";
 
 class LocalMapping;
+class Relocalizer;
 
 class Tracking {
  public:
-  Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times);
+  // relocalizer: null for no relocalisation (a new map at once after a loss).
+  Tracking(const Config& config, Atlas& atlas, LocalMapping& local_mapping, double fps, StepTimes& times,
+           const Relocalizer* relocalizer = nullptr);
   // Takes the frame's features; fills result. Locks the active map as needed.
   TrackResult track(Frame frame) AIE_EXCLUDES(map_data);
   bool initialized() const { return state_ == TrackingState::Ok; }
+  // The initialiser's frames get more features (Config::init_feature_factor);
+  // a lost frame, which relocalisation matches to keyframes, does not.
+  bool wants_init_features() const { return state_ == TrackingState::NotInitialized; }
 
   using FrameRecord = TrajectoryRecorder::FrameRecord;
   // Copies (the records point into the maps; callers lock those).
@@ -49,6 +56,14 @@ class Tracking {
   KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const AIE_REQUIRES(map_data);
   void create_keyframe(Frame& frame) AIE_REQUIRES(map_data);
   void start_new_map();
+  // Tracking failed on `frame`: relocalisation from the next frame, or a new map.
+  void lost(const Frame& frame);
+  // Tries the database's candidates; on success the frame is tracked in the
+  // candidate's map (result filled, record added) and true is returned.
+  bool relocalize(Frame& frame, TrackResult& result) AIE_EXCLUDES(map_data);
+  bool recently_relocalized(const Frame& frame) const {
+    return relocalized_once_ && frame.id < last_relocalized_frame_id_ + keyframe_policy_.max_frames_between_keyframes();
+  }
   // The frame's record: tracked (through frame.reference_keyframe) or not. Returns its index.
   size_t add_record(const Frame& frame, bool tracked, const Eigen::Isometry3d& T_c_ref = Eigen::Isometry3d::Identity());
   // Makes `frame` the initialiser's reference; the old one and the frames
@@ -75,6 +90,14 @@ class Tracking {
   std::vector<std::shared_ptr<KeyFrame>> local_keyframes_;
   std::vector<std::shared_ptr<MapPoint>> local_points_;
   uint64_t init_attempts_ = 0;
+  const Relocalizer* relocalizer_;
+  bool new_map_pending_ = false;  // start_new_map() was called: the next initialisation creates the map
+  bool lost_once_ = false;        // a map was lost: its keyframes are candidates from now on
+  uint64_t lost_frame_id_ = 0;    // the frame that lost track last
+  double lost_timestamp_ = 0;
+  uint64_t lost_map_id_ = 0;
+  bool relocalized_once_ = false;
+  uint64_t last_relocalized_frame_id_ = 0;
 };
 
 }  // namespace aie::slam

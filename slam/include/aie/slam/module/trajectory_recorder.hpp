@@ -43,6 +43,8 @@ class TrajectoryRecorder {
   // state before the frame); time in state Ok adds up from frame to frame.
   void count_frame(double timestamp, TrackingState before, TrackingState after, int maps);
   void count_init_failure(InitFailure reason);
+  void count_relocalisation_attempt();
+  void count_relocalisation(const Relocalisation& relocalisation);
   void count_all_level_attempt();
   // The first initialisation only: the data time since the first record, and
   // the least parallax it needed.

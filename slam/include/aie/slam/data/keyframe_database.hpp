@@ -1,0 +1,70 @@
+// The keyframe database of place recognition: an inverted index from
+// vocabulary word to the keyframes of every map of the atlas that contain it
+// (DBoW2's database as ORB-SLAM uses it). Local mapping adds a keyframe when
+// it takes it and removes it when it culls it; tracking asks it for
+// relocalisation candidates. Its own mutex is taken under a map's mutex
+// (local mapping adds and removes while it holds the map), never the other
+// way round: a query scores under it, then locks each candidate's map alone
+// for the covisibility step.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "aie/place/vocabulary.hpp"
+#include "aie/slam/data/frame.hpp"
+#include "aie/slam/data/map_lock.hpp"
+#include "aie/slam/thread_annotations.hpp"
+
+namespace aie::slam {
+
+class KeyFrame;
+class Map;
+
+// The words of a view's descriptors, with the direct index at kWordsLevelsUp.
+std::shared_ptr<const ViewWords> compute_words(const aie::place::Vocabulary& vocabulary, const cv::Mat& descriptors);
+
+class KeyFrameDatabase {
+ public:
+  struct Candidate {
+    std::shared_ptr<Map> map;
+    std::shared_ptr<KeyFrame> keyframe;
+    std::shared_ptr<const ViewWords> words;
+    double score = 0;        // L1 score against the query
+    double accumulated = 0;  // its own score plus that of its covisible neighbours that also qualified
+  };
+
+  explicit KeyFrameDatabase(size_t word_count) : inverted_(word_count) {}
+
+  // Indexes a keyframe of `map` under its words (a keyframe already there is replaced).
+  void add(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe,
+           std::shared_ptr<const ViewWords> words) AIE_EXCLUDES(mutex_);
+  void erase(uint64_t keyframe_id) AIE_EXCLUDES(mutex_);
+  size_t size() const AIE_EXCLUDES(mutex_);
+  bool contains(uint64_t keyframe_id) const AIE_EXCLUDES(mutex_);
+
+  // ORB-SLAM's relocalisation query over every map: the keyframes sharing at
+  // least 80% of the most words any keyframe shares with the view are scored;
+  // each one's score is accumulated over its 10 best covisible neighbours
+  // that also qualified, and the best-scored keyframe of every group within
+  // 75% of the best accumulated score is returned, best first (ties by id).
+  // Takes the candidates' map mutexes, so the caller must hold none.
+  std::vector<Candidate> relocalisation_candidates(const aie::place::BowVector& bow) const
+      AIE_EXCLUDES(mutex_, map_data);
+
+ private:
+  struct Entry {
+    std::shared_ptr<Map> map;
+    std::shared_ptr<KeyFrame> keyframe;
+    std::shared_ptr<const ViewWords> words;
+  };
+  void erase_locked(uint64_t keyframe_id) AIE_REQUIRES(mutex_);
+
+  mutable Mutex mutex_;
+  std::vector<std::vector<uint64_t>> inverted_ AIE_GUARDED_BY(mutex_);  // word -> keyframe ids
+  std::unordered_map<uint64_t, Entry> entries_ AIE_GUARDED_BY(mutex_);
+};
+
+}  // namespace aie::slam

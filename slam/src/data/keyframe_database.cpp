@@ -1,0 +1,129 @@
+#include "aie/slam/data/keyframe_database.hpp"
+
+#include <algorithm>
+
+#include "aie/slam/data/map.hpp"
+
+namespace aie::slam {
+
+std::shared_ptr<const ViewWords> compute_words(const aie::place::Vocabulary& vocabulary, const cv::Mat& descriptors) {
+  auto words = std::make_shared<ViewWords>();
+  if (!vocabulary.empty() && !descriptors.empty())
+    vocabulary.transform(descriptors, words->bow, words->direct, kWordsLevelsUp);
+  return words;
+}
+
+void KeyFrameDatabase::add(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe,
+                           std::shared_ptr<const ViewWords> words) {
+  MutexLock lock(mutex_);
+  erase_locked(keyframe->id);
+  for (const auto& [word, weight] : words->bow)
+    if (word < inverted_.size()) inverted_[word].push_back(keyframe->id);
+  entries_[keyframe->id] = {map, keyframe, std::move(words)};
+}
+
+void KeyFrameDatabase::erase(uint64_t keyframe_id) {
+  MutexLock lock(mutex_);
+  erase_locked(keyframe_id);
+}
+
+void KeyFrameDatabase::erase_locked(uint64_t keyframe_id) {
+  auto it = entries_.find(keyframe_id);
+  if (it == entries_.end()) return;
+  for (const auto& [word, weight] : it->second.words->bow) {
+    if (word >= inverted_.size()) continue;
+    auto& ids = inverted_[word];
+    ids.erase(std::remove(ids.begin(), ids.end(), keyframe_id), ids.end());
+  }
+  entries_.erase(it);
+}
+
+size_t KeyFrameDatabase::size() const {
+  MutexLock lock(mutex_);
+  return entries_.size();
+}
+
+bool KeyFrameDatabase::contains(uint64_t keyframe_id) const {
+  MutexLock lock(mutex_);
+  return entries_.count(keyframe_id) > 0;
+}
+
+std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::relocalisation_candidates(
+    const aie::place::BowVector& bow) const {
+  std::vector<Candidate> scored;
+  {
+    MutexLock lock(mutex_);
+    std::unordered_map<uint64_t, int> shared;
+    for (const auto& [word, weight] : bow) {
+      if (word >= inverted_.size()) continue;
+      for (uint64_t id : inverted_[word]) ++shared[id];
+    }
+    int max_shared = 0;
+    for (const auto& [id, n] : shared) max_shared = std::max(max_shared, n);
+    const int min_shared = static_cast<int>(0.8f * max_shared);
+    for (const auto& [id, n] : shared) {
+      if (n <= min_shared) continue;
+      const Entry& e = entries_.at(id);
+      scored.push_back({e.map, e.keyframe, e.words, aie::place::score(bow, e.words->bow), 0});
+    }
+  }
+  if (scored.empty()) return {};
+  std::sort(scored.begin(), scored.end(), [](const Candidate& a, const Candidate& b) {
+    return a.keyframe->id < b.keyframe->id;
+  });
+  std::unordered_map<uint64_t, size_t> index;
+  for (size_t i = 0; i < scored.size(); ++i) index[scored[i].keyframe->id] = i;
+
+  // The covisibility step, one map lock at a time.
+  std::vector<int> best_of_group(scored.size(), -1);
+  std::vector<bool> alive(scored.size(), false);
+  std::vector<size_t> order(scored.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return scored[a].map->id < scored[b].map->id; });
+  for (size_t k = 0; k < order.size();) {
+    Map& map = *scored[order[k]].map;
+    MapLock lock(map.mutex);
+    for (; k < order.size() && scored[order[k]].map.get() == &map; ++k) {
+      const size_t i = order[k];
+      Candidate& c = scored[i];
+      if (c.keyframe->bad) continue;
+      alive[i] = true;
+      c.accumulated = c.score;
+      double best = c.score;
+      best_of_group[i] = static_cast<int>(i);
+      for (KeyFrame* neighbour : c.keyframe->best_covisibles(10)) {
+        auto it = index.find(neighbour->id);
+        if (it == index.end()) continue;
+        const Candidate& n = scored[it->second];
+        c.accumulated += n.score;
+        if (n.score > best) {
+          best = n.score;
+          best_of_group[i] = static_cast<int>(it->second);
+        }
+      }
+    }
+  }
+  double best_accumulated = 0;
+  for (size_t i = 0; i < scored.size(); ++i)
+    if (alive[i]) best_accumulated = std::max(best_accumulated, scored[i].accumulated);
+  const double min_to_retain = 0.75 * best_accumulated;
+  std::vector<Candidate> out;
+  std::vector<bool> taken(scored.size(), false);
+  for (size_t i = 0; i < scored.size(); ++i) {
+    if (!alive[i] || scored[i].accumulated <= min_to_retain) continue;
+    const size_t b = static_cast<size_t>(best_of_group[i]);
+    if (taken[b]) continue;
+    taken[b] = true;
+    Candidate c = scored[b];
+    c.accumulated = scored[i].accumulated;
+    out.push_back(std::move(c));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.accumulated != b.accumulated) return a.accumulated > b.accumulated;
+    return a.keyframe->id < b.keyframe->id;
+  });
+  return out;
+}
+
+}  // namespace aie::slam

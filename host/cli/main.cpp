@@ -20,6 +20,9 @@ static void usage(std::ostream& os) {
     for (size_t i = name.size(); i < 18; ++i) os << ' ';
     os << cmd.summary << '\n';
   }
+  os << "\nevery command also takes:\n"
+        "  --log-level L     trace|debug|info|warn|error|off: what the SLAM core and the plugins log (default warn)\n"
+        "\naie --version prints the version.\n";
 }
 
 int main(int argc, char** argv) {

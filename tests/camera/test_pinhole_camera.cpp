@@ -184,6 +184,29 @@ TEST(CameraYaml, ACalibrationThatCannotBeACameraIsRefused) {
   EXPECT_NE(e.find("'Camera.k1'"), std::string::npos) << e;
 }
 
+// Found by fuzz_camera_yaml: a YAML whose top level is not a map made OpenCV
+// assert (cv::Exception, no file named) at the first key looked up.
+TEST(CameraYaml, AFileThatIsNotAMapOfKeysIsRefusedNamingIt) {
+  const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_sequence.yaml";
+  for (const char* text : {"%YAML:1.0\n- 500\n- 500\n", "%YAML:1.0\n--- 3\n"}) {
+    {
+      std::FILE* f = std::fopen(path.c_str(), "w");
+      std::fputs(text, f);
+      std::fclose(f);
+    }
+    for (const auto& load : {+[](const std::string& p) { aie::camera::load_camera_yaml(p); },
+                             +[](const std::string& p) { aie::camera::load_orbslam_settings(p); }}) {
+      try {
+        load(path);
+        ADD_FAILURE() << text << " loaded";
+      } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      }
+    }
+  }
+  std::remove(path.c_str());
+}
+
 // The real lenses of the fixtures and the paper load without a warning; what
 // is possible but unlikely is warned about, one sentence each.
 TEST(CameraYaml, AnImplausibleCalibrationIsWarnedAbout) {

@@ -35,6 +35,9 @@ inline cv::FileStorage open_yaml(const std::string& path) {
   } catch (const cv::Exception& e) {
     throw std::runtime_error("camera calibration " + path + ": not valid YAML (" + e.msg + ")");
   }
+  // OpenCV asserts (cv::Exception) on a key looked up in anything but a map.
+  if (!fs.root().isMap())
+    throw std::runtime_error("camera calibration " + path + ": not a YAML map of keys (as 'Camera.fx: 500')");
   return fs;
 }
 

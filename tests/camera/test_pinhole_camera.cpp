@@ -143,13 +143,15 @@ TEST(CameraYaml, ErrorsNameTheFileAndTheKey) {
 
 namespace {
 
-// load_camera_yaml's error for a 640x480 calibration with `keys` appended
-// (later keys win in OpenCV's YAML reader); empty when it loads.
+// load_camera_yaml's error for a calibration of `keys` (640x480 unless they
+// give a size); empty when it loads.
 std::string calibration_error(const std::string& keys) {
   const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_calibration.yaml";
+  const std::string size =
+      keys.find("Camera.width") == std::string::npos ? "Camera.width: 640\nCamera.height: 480\n" : "";
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
-    std::fputs(("%YAML:1.0\nCamera.width: 640\nCamera.height: 480\nCamera.fps: 20\n" + keys).c_str(), f);
+    std::fputs(("%YAML:1.0\n" + size + "Camera.fps: 20\n" + keys).c_str(), f);
     std::fclose(f);
   }
   std::string error;
@@ -175,6 +177,9 @@ TEST(CameraYaml, ACalibrationThatCannotBeACameraIsRefused) {
   e = calibration_error("Camera.fx: 500.0\nCamera.fy: 500.0\nCamera.cx: -1e9\nCamera.cy: 240.0\n");
   EXPECT_NE(e.find("'Camera.cx' is -1e+09: the principal point must lie within [-640, 1280]"), std::string::npos)
       << e;
+  // Found by fuzz_camera_yaml: a width beyond int made the conversion undefined.
+  e = calibration_error("Camera.fx: 500.0\n" + kIntrinsics + "Camera.width: 1e22\nCamera.height: 480\n");
+  EXPECT_NE(e.find("must be positive integers up to 65536"), std::string::npos) << e;
   e = calibration_error("Camera.fx: 500.0\nCamera.fy: 500.0\nCamera.cx: 320.0\nCamera.cy: 3000\n");
   EXPECT_NE(e.find("'Camera.cy' is 3000"), std::string::npos) << e;
   // Barrel distortion k1 = -1 turns back at a normalised radius of 0.58, which

@@ -214,9 +214,10 @@ PinholeCamera load_camera_yaml(const std::string& path) {
   const double h = require_number(fs, path, {"Camera.height"});
   c.fps = require_number(fs, path, {"Camera.fps"});
   c.rgb = optional_number(fs, path, {"Camera.RGB"}, 0.0) != 0.0;
-  if (w < 1 || h < 1 || w != std::floor(w) || h != std::floor(h))
+  // The upper bound keeps the int conversion defined; no sensor is 65536 wide.
+  if (!(w >= 1 && h >= 1 && w <= 65536 && h <= 65536) || w != std::floor(w) || h != std::floor(h))
     throw std::runtime_error(where(path, "Camera.width/Camera.height") +
-                             " must be positive integers");
+                             " must be positive integers up to 65536");
   c.width = static_cast<int>(w);
   c.height = static_cast<int>(h);
   auto number = [](double v) {

@@ -1,0 +1,13 @@
+%YAML:1.0
+# ORB-SLAM3 pre-"
+Camera.fx: 517.306408
+Camera.fy: 516.469215
+Camera.cx: 318.643040
+Camera.cy: 255.313989
+Ca+ccamCamera.p2: 0.002628
+Camera.k3: 1.163314
+Camera.width: 000000000000000000000000010000000000000000000017.306000000042472
+Camera.height: 960
+Camera.fps: 30.0
+Camera.RGB: 1
+OR?ex: 1000

@@ -42,10 +42,21 @@ aie::v1::Step equaliser_step(const StrategyConfig& c, double beta, int grid, dou
 // Darker frames get a higher clip threshold on all three channels and a
 // finer grid (more local contrast); brighter ones the opposite, to keep
 // noise down (section 4.4).
-aie::v1::Step lowlight_step(const StrategyConfig& c, double brightness, std::ostringstream& why) {
+// held: the grid of the previous plan, kept while the ramp's value stays
+// within kGridHysteresis of it (then updated), so that a level sitting at a
+// rounding boundary does not switch the grid from frame to frame.
+constexpr double kGridHysteresis = 0.8;
+
+aie::v1::Step lowlight_step(const StrategyConfig& c, double brightness, std::ostringstream& why,
+                            std::optional<int>* held = nullptr) {
   const double lit = ramp(brightness, c.brightness_dark, c.brightness_bright);  // 0 dark .. 1 bright
   const double beta = c.beta_max - lit * (c.beta_max - c.beta_min);
-  const int grid = static_cast<int>(std::lround(c.grid_max - lit * (c.grid_max - c.grid_min)));
+  const double exact = c.grid_max - lit * (c.grid_max - c.grid_min);
+  int grid = static_cast<int>(std::lround(exact));
+  if (held != nullptr) {
+    if (*held && std::abs(exact - **held) < kGridHysteresis) grid = **held;
+    *held = grid;
+  }
   const double sigma = c.denoise_max - lit * (c.denoise_max - c.denoise_min);
   why << "brightness " << brightness << " -> ";
   return equaliser_step(c, beta, grid, sigma, why);
@@ -91,7 +102,24 @@ double probability_of(const aie::v1::FrameAssessment& a, const char* single) {
 
 }  // namespace
 
-void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan) {
+Levels& LevelSmoother::update(uint64_t run_id, double timestamp, const aie::v1::ImageMetrics& m) {
+  const bool restart = !started_ || run_id != run_ || !(timestamp > t_) || tau_ <= 0;
+  const double keep = restart ? 0.0 : std::exp(-(timestamp - t_) / tau_);
+  auto follow = [&](std::optional<double>& level, bool has, double v) {
+    if (!has) return;  // an unmeasured frame leaves the level where it was
+    level = level && !restart ? keep * *level + (1.0 - keep) * v : v;
+  };
+  if (restart) level_ = Levels{};
+  follow(level_.brightness, m.has_brightness(), m.brightness());
+  follow(level_.uism, m.has_uism(), m.uism());
+  started_ = true;
+  run_ = run_id;
+  t_ = timestamp;
+  return level_;
+}
+
+void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan,
+                Levels* levels) {
   const std::string& label = a.label();
   const bool label_dark = label == "lowlight" || label == "lowlight_turbid";
   const bool label_turbid = label == "turbid" || label == "lowlight_turbid";
@@ -126,14 +154,19 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
       veto << "not turbid: contrast " << a.metrics().contrast() << " >= " << c.turbid_max_contrast << "; ";
     }
   }
+  // The parameters follow the (smoothed) levels; the checks above, the frame.
+  const double brightness =
+      levels && levels->brightness ? *levels->brightness : a.metrics().brightness();
+  const double uism = levels && levels->uism ? *levels->uism : a.metrics().uism();
+  std::optional<int>* held_grid = levels ? &levels->grid : nullptr;
   std::ostringstream why;
   why << label << ": " << veto.str();
   if (!dark && !turbid) {
     why << "no enhancement";
   } else if (dark && !turbid) {
-    *plan.add_stages()->mutable_step() = lowlight_step(c, a.metrics().brightness(), why);
+    *plan.add_stages()->mutable_step() = lowlight_step(c, brightness, why, held_grid);
   } else if (turbid && !dark) {
-    *plan.add_stages()->mutable_step() = turbid_step(c, a.metrics().uism(), why);
+    *plan.add_stages()->mutable_step() = turbid_step(c, uism, why);
     if (c.equalise_after_dehaze) {
       why << "; then ";
       *plan.add_stages()->mutable_step() = after_dehaze_step(c, why);
@@ -141,21 +174,21 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
   } else if (c.combined == "parallel") {
     auto* g = plan.add_stages()->mutable_parallel();
     g->set_method(aie::v1::MAX_CONTRAST);
-    const double darkness = 1.0 - ramp(a.metrics().brightness(), c.brightness_dark, c.brightness_bright);
-    const double turbidity = 1.0 - ramp(a.metrics().uism(), c.uism_turbid, c.uism_clear);
+    const double darkness = 1.0 - ramp(brightness, c.brightness_dark, c.brightness_bright);
+    const double turbidity = 1.0 - ramp(uism, c.uism_turbid, c.uism_clear);
     auto* b1 = g->add_branches();
-    *b1->add_steps() = lowlight_step(c, a.metrics().brightness(), why);
+    *b1->add_steps() = lowlight_step(c, brightness, why, held_grid);
     b1->set_weight(0.25 + darkness);
     why << "; ";
     auto* b2 = g->add_branches();
-    *b2->add_steps() = turbid_step(c, a.metrics().uism(), why);
+    *b2->add_steps() = turbid_step(c, uism, why);
     b2->set_weight(0.25 + turbidity);
     why << "; parallel, weights " << b1->weight() << "/" << b2->weight();
   } else {
     // Serial: lift the veil first, so the equalisation does not amplify it.
-    *plan.add_stages()->mutable_step() = turbid_step(c, a.metrics().uism(), why);
+    *plan.add_stages()->mutable_step() = turbid_step(c, uism, why);
     why << "; then ";
-    *plan.add_stages()->mutable_step() = lowlight_step(c, a.metrics().brightness(), why);
+    *plan.add_stages()->mutable_step() = lowlight_step(c, brightness, why, held_grid);
   }
   plan.set_reason(why.str());
 }

@@ -3,6 +3,8 @@
 // brightness / UISM to an enhancement plan with adapted parameters.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "frame.pb.h"
@@ -58,8 +60,43 @@ struct StrategyConfig {
 // 0 at `lo`, 1 at `hi`, clamped.
 double ramp(double v, double lo, double hi);
 
+// The brightness and UISM the parameters (beta, grid, pre-smoothing; omega,
+// clarity, pre-smoothing; branch weights) are derived from, where they are
+// not the frame's own: smoothed over time. The checks of whether a label is
+// backed still read the frame's own measurements.
+// grid is the SUB-CLAHE grid of the last plan that had one: an integer that
+// a level near a rounding boundary would otherwise switch every frame, it is
+// kept until the level has moved 0.8 tile from it (plan_frame updates it).
+struct Levels {
+  std::optional<double> brightness, uism;
+  std::optional<int> grid;
+};
+
 // Fills `plan`; throws std::invalid_argument for an unknown label or a
-// missing measurement the plan needs.
-void plan_frame(const StrategyConfig& cfg, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan);
+// missing measurement the plan needs. levels == nullptr: the frame's own
+// measurements, no grid kept.
+void plan_frame(const StrategyConfig& cfg, const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan,
+                Levels* levels = nullptr);
+
+// Exponential smoothing of the brightness and UISM over the frames' time:
+// each frame moves the level by 1 - exp(-dt / time_constant) of its
+// distance to the frame's measurement, so sensor noise and the scene's
+// texture no longer make consecutive frames of the same water get different
+// parameters, while a step in the water is 90 % followed after 2.3 time
+// constants. A new run, or a timestamp that does not advance, starts afresh
+// from the frame's measurement; time_constant 0 is no smoothing.
+class LevelSmoother {
+ public:
+  explicit LevelSmoother(double time_constant_s) : tau_(time_constant_s) {}
+  // The levels of this frame; plan_frame's grid is kept in them between frames.
+  Levels& update(uint64_t run_id, double timestamp, const aie::v1::ImageMetrics& m);
+
+ private:
+  double tau_;
+  bool started_ = false;
+  uint64_t run_ = 0;
+  double t_ = 0;
+  Levels level_;
+};
 
 }  // namespace aie::fusion

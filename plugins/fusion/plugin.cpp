@@ -8,8 +8,8 @@ using aie::sdk::number_param;
 
 class FusionPlugin : public aie::sdk::Fusion {
  public:
-  // The plan depends on this frame's assessment alone.
-  static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }
+  // The levels the parameters derive from are smoothed over the run's frames.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATEFUL_IN_ORDER; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     const aie::fusion::StrategyConfig d;
     return {
@@ -43,10 +43,12 @@ class FusionPlugin : public aie::sdk::Fusion {
                      "brightness at or over which a frame is not treated as dark, whatever its label (4: off)"),
         number_param("turbid_max_contrast", d.turbid_max_contrast, 0.0, 1.0,
                      "RMS contrast at or over which a frame that is not dark is not dehazed, whatever its label (1: off)"),
+        number_param("smoothing_time", kSmoothingTime, 0.0, 5.0,
+                     "time constant of the brightness and UISM the parameters derive from (0: each frame's own)", "s"),
     };
   }
 
-  explicit FusionPlugin(const aie::sdk::Params& p) {
+  explicit FusionPlugin(const aie::sdk::Params& p) : smoother_(p.number("smoothing_time")) {
     cfg_.lowlight_enhancer = p.text("lowlight_enhancer");
     cfg_.turbid_enhancer = p.text("turbid_enhancer");
     cfg_.brightness_dark = p.number("brightness_dark");
@@ -78,15 +80,26 @@ class FusionPlugin : public aie::sdk::Fusion {
       throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: uism_clear must exceed uism_turbid", "uism_clear");
   }
 
-  void plan(const aie::v1::FrameAssessment& a, aie::v1::EnhancementPlan& plan) override {
-    aie::fusion::plan_frame(cfg_, a, plan);
+  // Without the frame's time and run (a host that passes none), each frame
+  // is planned on its own measurements.
+  void plan_frame(const aie::sdk::Frame& frame, const aie::v1::FrameAssessment& a,
+                  aie::v1::EnhancementPlan& plan) override {
+    if (!frame.known) {
+      aie::fusion::plan_frame(cfg_, a, plan);
+      return;
+    }
+    aie::fusion::plan_frame(cfg_, a, plan, &smoother_.update(frame.run_id, frame.timestamp, a.metrics()));
   }
 
  private:
+  // 90 % of a step in the water is followed after 0.7 s (docs/experiments/
+  // 2026-12-22-fusion-temporal-smoothing.md).
+  static constexpr double kSmoothingTime = 0.3;
   aie::fusion::StrategyConfig cfg_;
+  aie::fusion::LevelSmoother smoother_;
 };
 
 }  // namespace
 
-AIE_FUSION_PLUGIN(FusionPlugin, "fusion", "1.0.0",
+AIE_FUSION_PLUGIN(FusionPlugin, "fusion", "1.1.0",
                   "serial-parallel fusion strategy: label + brightness + UISM -> SUB-CLAHE / DCP-UTI plan")

@@ -2,6 +2,9 @@
 // whose parameters the real enhancers accept.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <set>
+
 #include "aie/host/plugin_instance.hpp"
 #include "aie/host/plugin_registry.hpp"
 #include "aie/sdk/params.hpp"
@@ -257,4 +260,104 @@ TEST(FusionPlugin, TheChecksCanBeTurnedOff) {
   EXPECT_EQ(plugins_of(off.plan(measured("turbid", 1.7, 0.19, {{"normal", 0.6}, {"turbid", 0.4}}))),
             "dcp_uti>clahe_sub");
   EXPECT_EQ(plugins_of(off.plan(measured("lowlight", 1.65, 0.19))), "clahe_sub");
+}
+
+namespace {
+
+// A frame of a run at 20 fps.
+FrameContext at(uint64_t index, uint64_t run = 1) {
+  FrameContext c;
+  c.index = index;
+  c.timestamp = 0.05 * static_cast<double>(index);
+  c.run_id = run;
+  return c;
+}
+
+double lowlight_param(Fusion& f, double brightness, const FrameContext* c, const char* name = "beta_g") {
+  const auto plan = f.plan(frame("lowlight", brightness, 5.0), c);
+  EXPECT_EQ(plan.stages_size(), 1);
+  return plan.stages_size() == 1 ? param(plan.stages(0).step(), name) : -1;
+}
+
+aie::v1::ParamSet smoothing(double seconds) {
+  aie::v1::ParamSet ps;
+  auto* p = ps.add_params();
+  p->set_name("smoothing_time");
+  p->set_number(seconds);
+  return ps;
+}
+
+}  // namespace
+
+TEST(FusionSmoothing, MeasurementNoiseOfSteadyWaterNoLongerMovesTheParameters) {
+  auto reg = builtins();
+  Fusion raw(reg.get("fusion"), smoothing(0));
+  Fusion smoothed(reg.get("fusion"));
+  double raw_change = 0, smoothed_change = 0, last_raw = 0, last_smoothed = 0;
+  for (uint64_t i = 0; i < 60; ++i) {
+    const double b = 0.6 + (i % 2 ? 0.08 : -0.08);  // the same water, measured noisily
+    const auto c = at(i);
+    const double r = lowlight_param(raw, b, &c), s = lowlight_param(smoothed, b, &c);
+    if (i >= 20) {  // once the level has settled
+      raw_change += std::abs(r - last_raw);
+      smoothed_change += std::abs(s - last_smoothed);
+    }
+    last_raw = r;
+    last_smoothed = s;
+  }
+  EXPECT_GT(raw_change, 0.0);
+  EXPECT_LT(smoothed_change, 0.1 * raw_change);
+}
+
+TEST(FusionSmoothing, AStepInTheWaterIsFollowedWithinASecond) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  Fusion raw(reg.get("fusion"), smoothing(0));
+  const double before = lowlight_param(raw, 1.1, nullptr), after = lowlight_param(raw, 0.3, nullptr);
+  uint64_t i = 0;
+  for (; i < 40; ++i) {
+    const auto c = at(i);
+    lowlight_param(f, 1.1, &c);
+  }
+  double beta = 0;
+  for (; i < 60; ++i) {  // one second of the darker water
+    const auto c = at(i);
+    beta = lowlight_param(f, 0.3, &c);
+    if (i == 40) {
+      EXPECT_LT(beta, before + 0.5 * (after - before)) << "no smoothing at all";
+    }
+  }
+  EXPECT_GT(beta, before + 0.9 * (after - before));
+}
+
+TEST(FusionSmoothing, ANewRunStartsFromItsOwnFirstFrame) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  Fusion raw(reg.get("fusion"), smoothing(0));
+  for (uint64_t i = 0; i < 40; ++i) {
+    const auto c = at(i, 1);
+    lowlight_param(f, 1.1, &c);
+  }
+  const auto first = at(0, 2);
+  EXPECT_DOUBLE_EQ(lowlight_param(f, 0.3, &first), lowlight_param(raw, 0.3, nullptr));
+  // Nor does a call without a frame (a 1.0 host) smooth.
+  EXPECT_DOUBLE_EQ(lowlight_param(f, 0.9, nullptr), lowlight_param(raw, 0.9, nullptr));
+}
+
+TEST(FusionSmoothing, AGridAtARoundingBoundaryDoesNotSwitchEveryFrame) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"));
+  Fusion raw(reg.get("fusion"), smoothing(0));
+  // Brightness where the ramp's grid is 12.5: raw plans switch 12 / 13.
+  const double boundary = 0.2 + (16.0 - 12.5) / 8.0 * (1.2 - 0.2);
+  std::set<double> raw_grids, grids;
+  for (uint64_t i = 0; i < 60; ++i) {
+    const double b = boundary + (i % 2 ? 0.02 : -0.02);
+    const auto c = at(i);
+    raw_grids.insert(lowlight_param(raw, b, &c, "grid_cols"));
+    const double grid = lowlight_param(f, b, &c, "grid_cols");
+    if (i >= 5) grids.insert(grid);  // once the level has settled
+  }
+  EXPECT_EQ(raw_grids.size(), 2u);
+  EXPECT_EQ(grids.size(), 1u);
 }

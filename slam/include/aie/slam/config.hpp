@@ -69,7 +69,7 @@ struct Config {
   int revisit_keyframes = 10;
   double revisit_distance = 1.0;
   double revisit_max_angle_deg = 30;
-  // Relocalisation (docs/design/0015-relocalisation.md)
+  // Relocalisation (docs/design/0016-relocalisation.md)
   // A lost frame is relocalised against the keyframes of every map for this
   // long (dataset time) before a new map is started; until the new map has
   // started, each frame still tries relocalisation before the initialiser,

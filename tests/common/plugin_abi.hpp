@@ -1,7 +1,8 @@
 // A built plugin driven through its C ABI, for the tests of that plugin. The
-// host's loader (aie::host::PluginLibrary) opens and validates the .so; the
-// calls here return each status and the plugin's message instead of throwing
-// as the host's instances do, so that a test can assert how a plugin refuses.
+// host's loader (aie::host::PluginLibrary) finds and validates the .so; the
+// calls go through the SDK's test harness (aie/sdk/testing.hpp) and return
+// each status and the plugin's message instead of throwing as the host's
+// instances do, so that a test can assert how a plugin refuses.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include <opencv2/core.hpp>
 
 #include "aie/host/plugin_library.hpp"
+#include "aie/sdk/testing.hpp"
 #include "frame.pb.h"
 #include "params.pb.h"
 
@@ -40,27 +42,17 @@ struct EnhanceResult {
   std::map<std::string, double> metrics;
 };
 
-// One instance of a plugin. A create the plugin refuses leaves it empty
-// (ok() false) with the status and message in created().
+// One instance of a plugin, driven by the SDK's test harness
+// (aie/sdk/testing.hpp), the one plugin authors use. A create the plugin
+// refuses leaves it empty (ok() false) with the status and message in
+// created().
 class AbiInstance {
  public:
-  explicit AbiInstance(aie::host::PluginLibraryPtr lib, const aie::v1::ParamSet& params = {})
-      : lib_(std::move(lib)) {
-    const std::string bytes = params.SerializeAsString();
-    char message[1024] = {0};
-    created_.status = table().create(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), &instance_,
-                                     message, sizeof message);
-    created_.error = message;
-    if (created_.status != AIE_OK && instance_ != nullptr) {
-      table().destroy(instance_);
-      instance_ = nullptr;
-    }
+  explicit AbiInstance(const aie::host::PluginLibraryPtr& lib, const aie::v1::ParamSet& params = {})
+      : name_(lib->name()), plugin_(harness(lib->path())), instance_(plugin_->instance(params)) {
+    created_.status = instance_.status();
+    created_.error = instance_.error();
   }
-  ~AbiInstance() {
-    if (instance_ != nullptr) table().destroy(instance_);
-  }
-  AbiInstance(const AbiInstance&) = delete;
-  AbiInstance& operator=(const AbiInstance&) = delete;
 
   // The create status of `params`, and the plugin's message in `error`.
   static aie_status try_create(const aie::host::PluginLibraryPtr& lib, const aie::v1::ParamSet& params,
@@ -70,66 +62,42 @@ class AbiInstance {
     return instance.created().status;
   }
 
-  bool ok() const { return instance_ != nullptr; }
+  bool ok() const { return instance_.ok(); }
   const CreateResult& created() const { return created_; }
 
   // in may be any type cv::Mat can view as an aie_image (8UC1/3/4, 16UC1), or empty.
   EnhanceResult enhance(const cv::Mat& in, const aie::v1::ParamSet& overrides = {}) {
-    EnhanceResult r;
-    const aie_image in_view = view(in);
-    r.image = in.empty() ? cv::Mat() : cv::Mat(in.size(), in.type(), cv::Scalar::all(0));
-    aie_image out_view = in.empty() ? in_view : view(r.image);
-    const std::string ov = overrides.SerializeAsString();
-    aie_blob metrics{};
-    r.status = table().enhance(live(), &in_view, &out_view, reinterpret_cast<const uint8_t*>(ov.data()), ov.size(),
-                               &metrics);
-    r.error = table().last_error(instance_);
-    if (r.status == AIE_OK) {
-      aie::v1::EnhancerMetrics m;
-      if (!m.ParseFromArray(metrics.data, static_cast<int>(metrics.size)))
-        throw std::runtime_error(lib_->name() + ": enhance returned metrics that do not parse");
-      for (const auto& v : m.values()) r.metrics[v.name()] = v.value();
-    }
-    return r;
+    live();
+    auto r = instance_.enhance(in, overrides);
+    if (r.status == AIE_ERR_INTERNAL && r.error.rfind("enhance returned metrics", 0) == 0)
+      throw std::runtime_error(name_ + ": " + r.error);
+    return EnhanceResult{r.status, r.error, r.image, r.metrics};
   }
 
   // Throws when the plugin refuses the image.
   aie::v1::ClassifierResult classify(const cv::Mat& bgr) {
-    const aie_image in_view = view(bgr);
-    aie_blob blob{};
-    if (table().classify(live(), &in_view, &blob) != AIE_OK)
-      throw std::runtime_error(lib_->name() + ": classify failed: " + table().last_error(instance_));
-    aie::v1::ClassifierResult r;
-    if (!r.ParseFromArray(blob.data, static_cast<int>(blob.size)))
-      throw std::runtime_error(lib_->name() + ": classify returned a result that does not parse");
-    return r;
+    live();
+    auto r = instance_.classify(bgr);
+    if (r.status != AIE_OK) throw std::runtime_error(name_ + ": classify failed: " + r.error);
+    return r.result;
   }
 
  private:
-  const aie_plugin& table() const { return lib_->table(); }
-  aie_instance* live() const {
-    if (instance_ == nullptr) throw std::logic_error(lib_->name() + ": no instance (create: " + created_.error + ")");
-    return instance_;
+  // One harness load per file and test process.
+  static std::shared_ptr<const aie::sdk::testing::Plugin> harness(const std::string& path) {
+    static std::map<std::string, std::shared_ptr<const aie::sdk::testing::Plugin>> loaded;
+    auto& p = loaded[path];
+    if (!p) p = std::make_shared<const aie::sdk::testing::Plugin>(path);
+    if (!p->ok()) throw std::runtime_error(p->error());
+    return p;
   }
-  // Also views an empty or unusual Mat, which a plugin must refuse itself.
-  static aie_image view(const cv::Mat& m) {
-    aie_image v{};
-    v.width = m.cols;
-    v.height = m.rows;
-    v.stride = m.empty() ? 0 : m.step[0];
-    v.channels = m.empty() ? 3 : m.channels();
-    v.data = m.data;
-    switch (m.type()) {
-      case CV_8UC1: v.format = AIE_PIXEL_GRAY8; break;
-      case CV_8UC4: v.format = AIE_PIXEL_BGRA8; break;
-      case CV_16UC1: v.format = AIE_PIXEL_GRAY16; break;
-      default: v.format = AIE_PIXEL_BGR8; break;
-    }
-    return v;
+  void live() const {
+    if (!instance_.ok()) throw std::logic_error(name_ + ": no instance (create: " + created_.error + ")");
   }
 
-  aie::host::PluginLibraryPtr lib_;
-  aie_instance* instance_ = nullptr;
+  std::string name_;
+  std::shared_ptr<const aie::sdk::testing::Plugin> plugin_;
+  aie::sdk::testing::Instance instance_;
   CreateResult created_;
 };
 

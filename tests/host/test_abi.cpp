@@ -8,6 +8,7 @@
 
 #include "aie/host/enhancement_chain.hpp"
 #include "aie/sdk/abi.hpp"
+#include "aie/sdk/testing.hpp"
 #include "test_helpers.hpp"
 
 using namespace aie::host;
@@ -163,4 +164,34 @@ TEST(BadCall, AnOutputViewResizedOrRepointedIsAFailedCall) {
   EXPECT_NE(msg.find("enhance pointed its output at other memory than the host's buffer (file " + path + ")"),
             std::string::npos)
       << msg;
+}
+
+// The SDK's test harness (what plugin authors test with) refuses and
+// contains exactly what the host does.
+TEST(SdkHarness, RefusesTheTablesTheHostRefuses) {
+  for (const char* name : {"abi_small_table", "abi_unknown_flag", "abi_contradictory_flags"}) {
+    const std::string path = abi_fixture(name);
+    const aie::sdk::testing::Plugin plugin(path);
+    EXPECT_FALSE(plugin.ok()) << name;
+    EXPECT_EQ(plugin.error(), load_error(path));
+  }
+  EXPECT_TRUE(aie::sdk::testing::Plugin(abi_fixture("abi_1_0")).ok());
+  EXPECT_TRUE(aie::sdk::testing::Plugin(abi_fixture("abi_future_minor")).ok());
+}
+
+TEST(SdkHarness, ReportsAChangedOutputViewAndCollectsTheLog) {
+  aie::sdk::testing::Plugin resizes(abi_fixture("abi_resizes_output"));
+  auto r = resizes.instance().enhance(gradient(), {}, aie::sdk::testing::frame(0));
+  EXPECT_EQ(r.status, AIE_ERR_INTERNAL);
+  EXPECT_NE(r.error.find("changed the output view"), std::string::npos) << r.error;
+
+  aie::sdk::testing::Plugin invert(fixture("test_invert.so"));
+  auto inst = invert.instance(aie::sdk::testing::params({aie::sdk::testing::flag("log_calls", true)}));
+  ASSERT_TRUE(inst.ok()) << inst.error();
+  auto ok = inst.enhance(gradient(), {}, aie::sdk::testing::frame(9, 0.45, 3));
+  ASSERT_EQ(ok.status, AIE_OK) << ok.error;
+  EXPECT_EQ(ok.metrics["frame_index"], 9.0);
+  EXPECT_EQ(ok.metrics["run_id"], 3.0);
+  ASSERT_EQ(invert.log().size(), 1u);
+  EXPECT_EQ(invert.log()[0].message, "call 1 on frame 9");
 }

@@ -16,7 +16,7 @@ target_compile_options(gray_world PRIVATE -Wall -Wextra)
 target_link_libraries(gray_world PRIVATE ${OpenCV_LIBS})
 install(TARGETS gray_world LIBRARY DESTINATION ${AIE_PLUGIN_INSTALL_DIR})
 
-# Unit-test the plugin in isolation, through the C ABI, as the host uses it.
+# Unit-test the plugin in isolation with the SDK's harness (aie/sdk/testing.hpp).
 enable_testing()
 find_package(GTest QUIET)
 if(GTest_FOUND)

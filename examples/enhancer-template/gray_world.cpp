@@ -12,6 +12,8 @@ namespace {
 
 class GrayWorld : public aie::sdk::Enhancer {
  public:
+  // Each frame on its own: the host may run several frames or branches at once.
+  static constexpr uint32_t flags() { return AIE_FLAG_STATELESS; }
   static std::vector<aie::v1::ParamSpec> param_specs() {
     return {aie::sdk::number_param("strength", 1.0, 0.0, 1.0, "0 leaves the frame, 1 fully equalises the channel means"),
             aie::sdk::number_param("max_gain", 3.0, 1.0, 10.0, "largest gain applied to one channel")};

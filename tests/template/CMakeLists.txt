@@ -1,4 +1,4 @@
-# Install this build, build examples/enhancer-template against the install
+# Install this build, build every examples/ plugin against the install
 # with find_package, run its own unit test, then load it through the host.
 add_test(NAME template.out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "aie/camera/orbslam_settings.hpp"
+#include "aie/slam/log.hpp"
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
 #ifdef AIE_HAVE_SIM
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
   int init_factor = defaults.init_feature_factor;
   double init_parallax = defaults.init_min_parallax_deg;
   double reloc_window = defaults.relocalisation_window_s;
-  std::string blackout, kidnap;
+  std::string blackout, kidnap, log_level = "warn";
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
   uint64_t seed = 1;
@@ -163,6 +164,7 @@ int main(int argc, char** argv) {
       "seconds a lost frame tries relocalisation before a new map (0: no relocalisation)")(
       "blackout", po::value(&blackout), "FROM:SECONDS: the frames of that span (s from the start) are black")(
       "kidnap", po::value(&kidnap), "AT:TO: after frame index AT the sequence goes on from frame index TO, timestamps continuing")(
+      "log-level", po::value(&log_level)->default_value(log_level), "the SLAM log: trace, debug, info, warn, error, off")(
       "rss-every", po::value(&rss_every)->default_value(0),
       "print RSS, keyframes and map points every N frames (memory over long runs)")(
       "simulate", po::value(&simulate_dir), "render a simulated pool sequence into DIR (aie_sim), then run on it")(
@@ -176,6 +178,12 @@ int main(int argc, char** argv) {
     po::notify(vm);
   } catch (const std::exception& e) {
     std::cerr << "bench_slam: " << e.what() << "\n" << desc;
+    return 2;
+  }
+  if (const auto level = aie::slam::log::parse_level(log_level)) {
+    aie::slam::log::set_level(*level);
+  } else {
+    std::cerr << "bench_slam: --log-level: unknown level '" << log_level << "'\n";
     return 2;
   }
   if (!simulate_dir.empty()) {

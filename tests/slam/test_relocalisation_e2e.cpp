@@ -125,6 +125,9 @@ TEST(Relocalisation, ABlackoutOfTwoSecondsReturnsToTheSameMap) {
   EXPECT_EQ(r.stats.maps, 1) << describe(r);
   ASSERT_GE(r.stats.relocalisations.size(), 1u) << describe(r);
   EXPECT_EQ(r.stats.relocalisations.front().map_id, 0u);
+  // Black frames cannot be tried, so they do not use up the window: no frame
+  // went back to the initialiser (whose frames have five times the features).
+  EXPECT_EQ(r.stats.frames_not_initialized, base.stats.frames_not_initialized) << describe(r);
   const int back = first_tracked(r, 180);
   ASSERT_GE(back, 220) << describe(r);
   EXPECT_LE(back - 220, static_cast<int>(0.5 * kFps)) << describe(r);

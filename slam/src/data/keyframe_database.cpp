@@ -1,6 +1,7 @@
 #include "aie/slam/data/keyframe_database.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "aie/slam/data/map.hpp"
 
@@ -58,11 +59,19 @@ std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::relocalisation_candid
       if (word >= inverted_.size()) continue;
       for (uint64_t id : inverted_[word]) ++shared[id];
     }
-    int max_shared = 0;
-    for (const auto& [id, n] : shared) max_shared = std::max(max_shared, n);
-    const int min_shared = static_cast<int>(0.8f * max_shared);
+    // Shared words relative to both vectors' sizes (binary cosine): the
+    // initialiser's keyframes have five times the features, and by a raw
+    // count they would share the most words with any view.
+    std::vector<std::pair<uint64_t, double>> overlap;
+    overlap.reserve(shared.size());
+    double max_overlap = 0;
     for (const auto& [id, n] : shared) {
-      if (n <= min_shared) continue;
+      const double o = n / std::sqrt(static_cast<double>(bow.size()) * entries_.at(id).words->bow.size());
+      overlap.emplace_back(id, o);
+      max_overlap = std::max(max_overlap, o);
+    }
+    for (const auto& [id, o] : overlap) {
+      if (o < 0.8 * max_overlap) continue;
       const Entry& e = entries_.at(id);
       scored.push_back({e.map, e.keyframe, e.words, aie::place::score(bow, e.words->bow), 0});
     }

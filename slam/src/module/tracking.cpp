@@ -66,7 +66,9 @@ TrackResult Tracking::track(Frame frame) {
     } else if (state_ == TrackingState::Lost) {
       result.state = TrackingState::Lost;
       add_record(frame, false);
-      if (frame.timestamp - lost_timestamp_ >= config_.relocalisation_window_s) start_new_map();
+      // Only frames that could be tried use up the window: a blackout does not.
+      if (static_cast<int>(frame.size()) >= Relocalizer::kMinFeatures) lost_tried_s_ += frame.timestamp - last_timestamp_;
+      if (lost_tried_s_ >= config_.relocalisation_window_s) start_new_map();
     } else {
       result = initialize(frame);
     }
@@ -134,6 +136,7 @@ TrackResult Tracking::track(Frame frame) {
     }
   }
   if (result.has_pose) result.map_id = static_cast<int64_t>(atlas_.active_map()->id);
+  last_timestamp_ = frame.timestamp;
   recorder_.count_frame(frame.timestamp, before, result.state, static_cast<int>(atlas_.map_count()));
   return result;
 }
@@ -142,6 +145,7 @@ void Tracking::lost(const Frame& frame) {
   lost_once_ = true;
   lost_frame_id_ = frame.id;
   lost_timestamp_ = frame.timestamp;
+  lost_tried_s_ = 0;
   lost_map_id_ = atlas_.active_map()->id;
   has_velocity_ = false;
   if (!relocalizer_) {

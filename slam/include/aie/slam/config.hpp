@@ -71,10 +71,11 @@ struct Config {
   double revisit_max_angle_deg = 30;
   // Relocalisation (docs/design/0016-relocalisation.md)
   // A lost frame is relocalised against the keyframes of every map for this
-  // long (dataset time) before a new map is started; until the new map has
-  // started, each frame still tries relocalisation before the initialiser,
-  // so a long blackout returns to the old map too. 0: no relocalisation, a
-  // new map at once (the behaviour before place recognition).
+  // long (dataset time, counting only frames with enough features for a
+  // query, so that a blackout does not use it up) before a new map is
+  // started; until the new map has started, each frame still tries
+  // relocalisation before the initialiser. 0: no relocalisation, a new map
+  // at once (the behaviour before place recognition).
   double relocalisation_window_s = 1.0;
   // Inliers a relocalised pose needs after the guided search, and the local
   // map during the window after it (ORB-SLAM3's 50).

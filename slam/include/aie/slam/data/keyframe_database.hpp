@@ -45,8 +45,9 @@ class KeyFrameDatabase {
   size_t size() const AIE_EXCLUDES(mutex_);
   bool contains(uint64_t keyframe_id) const AIE_EXCLUDES(mutex_);
 
-  // ORB-SLAM's relocalisation query over every map: the keyframes sharing at
-  // least 80% of the most words any keyframe shares with the view are scored;
+  // ORB-SLAM's relocalisation query over every map: the keyframes whose
+  // shared words, relative to both vectors' sizes (n / sqrt(|view| |keyframe|),
+  // where ORB-SLAM counts raw words), reach 80% of the best are scored;
   // each one's score is accumulated over its 10 best covisible neighbours
   // that also qualified, and the best-scored keyframe of every group within
   // 75% of the best accumulated score is returned, best first (ties by id).

@@ -95,6 +95,8 @@ class Tracking {
   bool lost_once_ = false;        // a map was lost: its keyframes are candidates from now on
   uint64_t lost_frame_id_ = 0;    // the frame that lost track last
   double lost_timestamp_ = 0;
+  double lost_tried_s_ = 0;   // dataset time of the lost frames with enough features for a query
+  double last_timestamp_ = 0;  // of the previous frame
   uint64_t lost_map_id_ = 0;
   bool relocalized_once_ = false;
   uint64_t last_relocalized_frame_id_ = 0;

@@ -39,6 +39,7 @@ bool take_log_level_option(int& argc, char** argv, std::string* error) {
       return false;
     }
     aie::slam::log::set_level(*level);
+    aie::host::set_plugin_log_level(value);  // the plugins' lines follow the same level
   }
   argc = kept;
   argv[argc] = nullptr;

@@ -2,6 +2,7 @@
 #   json/     the header-only JSON writer shared by every room
 #   slam_settings/ a mission's slam { } onto the SLAM core's Config
 #   core/     plugin discovery and loading, mission files, the enhancement chain
+#   isolation/ the plugin scanner subprocess and the enhancement chain in a child process
 #   metrics/  no-reference image quality metrics
 #   dataset/  sequence readers (TUM, EuRoC, image folder, video)
 #   sim/      the underwater sequence simulator
@@ -20,7 +21,7 @@ function(aie_not_built target reason)
   set_property(GLOBAL PROPERTY AIE_NOT_BUILT_${target} "${reason}")
 endfunction()
 
-foreach(d json metrics slam_settings core dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
+foreach(d json metrics slam_settings core isolation dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

@@ -48,3 +48,7 @@ if(TARGET aie_aquavisnet_train)
 endif()
 target_link_libraries(aie PRIVATE Boost::program_options Threads::Threads)
 install(TARGETS aie RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The registry scans plugin files in aie-plugin-host, found next to aie.
+if(TARGET aie-plugin-host)
+  add_dependencies(aie aie-plugin-host)
+endif()

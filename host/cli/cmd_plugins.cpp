@@ -67,8 +67,8 @@ int run_plugins(int argc, char** argv) {
 
   if (vm.count("json")) {
     std::vector<std::string> plugins, rejected, dirs;
-    for (const auto& lib : reg.plugins()) {
-      const auto& d = lib->descriptor();
+    for (const auto& lib : reg.entries()) {
+      const auto& d = lib.descriptor;
       std::vector<std::string> params;
       for (const auto& s : d.params()) params.push_back(spec_json(s));
       JsonObject o;
@@ -76,7 +76,7 @@ int run_plugins(int argc, char** argv) {
           .add("kind", aie::host::kind_name(d.kind()))
           .add("version", d.version())
           .add("abi", static_cast<unsigned>(d.abi_version()))
-          .add("file", lib->path())
+          .add("file", lib.path)
           .add("description", d.description())
           .add("parameters", params);
       plugins.push_back(o.str());
@@ -91,11 +91,12 @@ int run_plugins(int argc, char** argv) {
   std::cout << "host ABI " << AIE_ABI_VERSION << "; searched:";
   for (const auto& d : reg.searched_dirs()) std::cout << "\n  " << d;
   std::cout << "\n\n";
-  if (reg.plugins().empty()) std::cout << "no plugins found\n";
-  for (const auto& lib : reg.plugins()) {
-    const auto& d = lib->descriptor();
+  // The descriptors as the scanner read them: listing loads no plugin in this process.
+  if (reg.entries().empty()) std::cout << "no plugins found\n";
+  for (const auto& lib : reg.entries()) {
+    const auto& d = lib.descriptor;
     std::cout << d.name() << "  (" << aie::host::kind_name(d.kind()) << ", version " << d.version() << ", ABI "
-              << d.abi_version() << ")\n  " << d.description() << "\n  file: " << lib->path() << '\n';
+              << d.abi_version() << ")\n  " << d.description() << "\n  file: " << lib.path << '\n';
     if (d.params_size()) std::cout << "  parameters:\n";
     for (const auto& s : d.params()) {
       std::cout << "    " << std::left << std::setw(18) << s.name() << std::setw(8) << aie::sdk::type_name(s.type())

@@ -40,9 +40,20 @@ target_include_directories(fixture_throws_raw PRIVATE ${api})
 set_target_properties(fixture_throws_raw PROPERTIES PREFIX "" OUTPUT_NAME throws_raw
   LIBRARY_OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/abi)
 
+# Plugins that throw at load, crash, abort, exit or hang (fixtures/bad), in
+# bad/ so that only the containment tests (and users trying them) search it.
+set(AIE_BAD_FIXTURES)
+foreach(mode init_throws segfault abort exit sleep)
+  aie_add_plugin(bad_${mode} OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/bad SOURCES fixtures/bad/bad_plugins.cpp)
+  string(TOUPPER ${mode} upper)
+  target_compile_definitions(bad_${mode} PRIVATE BAD_MODE_${upper}=1 BAD_NAME="bad_${mode}")
+  list(APPEND AIE_BAD_FIXTURES bad_${mode})
+endforeach()
+set(AIE_BAD_FIXTURES ${AIE_BAD_FIXTURES} PARENT_SCOPE)
+
 aie_add_test(test_host
-  SOURCES test_plugin_loading.cpp test_mission.cpp test_chain.cpp test_abi.cpp
+  SOURCES test_plugin_loading.cpp test_mission.cpp test_chain.cpp test_abi.cpp test_plugin_scan.cpp
   LIBS aie_host_core)
 target_compile_definitions(test_host PRIVATE AIE_FIXTURE_DIR="${AIE_FIXTURE_DIR}")
 add_dependencies(test_host test_invert test_invert_stateless test_classifier test_fusion fixture_wrong_abi fixture_no_entry fixture_unresolved
-  ${AIE_ABI_FIXTURES} fixture_throws_raw)
+  ${AIE_ABI_FIXTURES} fixture_throws_raw ${AIE_BAD_FIXTURES} aie-plugin-host)

@@ -10,3 +10,10 @@ if(TARGET benchmark::benchmark)
   add_test(NAME bench_sim COMMAND bench_sim --benchmark_min_time=0.01)
   set_tests_properties(bench_sim PROPERTIES LABELS bench)
 endif()
+
+# sim_frame_stats: frame statistics (contrast, black level, dark channel,
+# noise, colour) of the simulator's frames against other footage, after an
+# optional codec or colour transformation; a measuring tool, not a test.
+add_executable(sim_frame_stats sim_frame_stats.cpp)
+target_link_libraries(sim_frame_stats PRIVATE Boost::program_options opencv_core opencv_imgproc opencv_imgcodecs
+  opencv_videoio)

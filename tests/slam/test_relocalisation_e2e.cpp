@@ -106,6 +106,27 @@ TEST(Relocalisation, AKidnappedCameraReturnsToItsMapWithinHalfASecond) {
   EXPECT_LT(r.ate, 0.01) << describe(r);
 }
 
+// The same in the threaded mode: tracking queries the database and locks the
+// candidates' map while local mapping indexes and culls keyframes (the
+// ThreadSanitizer pass runs this one).
+TEST(Relocalisation, AKidnappedCameraRelocalisesWithLocalMappingInItsThread) {
+  const Room& rm = room(200, 10.0);
+  std::vector<int> frames;
+  for (int i = 0; i < 120; ++i) frames.push_back(i);
+  for (int i = 20; i < 100; ++i) frames.push_back(i);
+  Config config;
+  config.threaded = true;
+  const RunResult r = run(frames, rm.lap, rm.images, config);
+  std::printf("kidnapped, threaded: %s\n", describe(r).c_str());
+  EXPECT_EQ(r.stats.maps, 1) << describe(r);
+  ASSERT_GE(r.stats.relocalisations.size(), 1u) << describe(r);
+  EXPECT_EQ(r.stats.relocalisations.front().map_id, 0u);
+  EXPECT_GT(r.stats.keyframes_indexed, 0);
+  const int back = first_tracked(r, 121);
+  ASSERT_GE(back, 0) << describe(r);
+  EXPECT_LE(back - 120, static_cast<int>(0.5 * kFps)) << describe(r);
+}
+
 // Frames 180-219 (2 s) black; frame 220 sees the place of frame 20 of the
 // first lap. The camera returns into the same map within 0.5 s and the ATE
 // stays within 1.5x that of the run without the blackout.

@@ -79,6 +79,11 @@ int run_run(int argc, char** argv) {
       "fps", po::value<double>()->default_value(0), "frame rate of a plain image folder")(
       "fail-on-bad-frame", "stop at a missing or corrupt frame (default: report it and skip it)")(
       "strict", "stop when a plugin fails on a frame (default: the frame goes to SLAM unenhanced, and is counted)")(
+      "isolate-plugins",
+      "run the classifier, fusion and enhancers in a child process: a plugin that crashes, aborts, exits or "
+      "overruns --plugin-timeout costs its frame (SLAM gets it unenhanced, the child is restarted), not the run")(
+      "plugin-timeout", po::value<double>(),
+      "seconds the isolated chain may take for one frame (default: the mission's isolation.frame_timeout_s, else 2)")(
       "deterministic", "seeded, ordered, synchronous local mapping: the same input gives the same trajectory")(
       "sync-mapping", "local mapping in the tracking thread (not real time)")(
       "max-frames", po::value<int64_t>()->default_value(-1), "stop after this many frames")(
@@ -105,6 +110,15 @@ int run_run(int argc, char** argv) {
   o.image_fps = vm["fps"].as<double>();
   o.skip_bad_frames = !vm.count("fail-on-bad-frame");
   o.strict_plugins = vm.count("strict") > 0;
+  o.isolate_plugins = vm.count("isolate-plugins") > 0;
+  if (vm.count("plugin-timeout")) {
+    o.plugin_timeout_s = vm["plugin-timeout"].as<double>();
+    if (!(o.plugin_timeout_s > 0)) {
+      std::cerr << "aie run: --plugin-timeout wants seconds > 0\n";
+      return 2;
+    }
+    o.isolate_plugins = true;  // the limit exists only for the isolated chain
+  }
   o.deterministic = vm.count("deterministic") > 0;
   o.threaded_mapping = !vm.count("sync-mapping");
   o.max_frames = vm["max-frames"].as<int64_t>();

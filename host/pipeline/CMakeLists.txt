@@ -14,4 +14,4 @@ endif()
 add_library(aie_pipeline STATIC src/run.cpp src/open_run.cpp src/frame_loop.cpp src/outputs.cpp src/output_files.cpp
   src/stop_signals.cpp)
 target_include_directories(aie_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(aie_pipeline PUBLIC aie_eval PRIVATE aie_host_core aie_slam_settings aie_dataset aie_slam aie_camera)
+target_link_libraries(aie_pipeline PUBLIC aie_eval PRIVATE aie_host_core aie_isolation aie_slam_settings aie_dataset aie_slam aie_camera)

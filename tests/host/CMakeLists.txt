@@ -57,3 +57,16 @@ aie_add_test(test_host
 target_compile_definitions(test_host PRIVATE AIE_FIXTURE_DIR="${AIE_FIXTURE_DIR}")
 add_dependencies(test_host test_invert test_invert_stateless test_classifier test_fusion fixture_wrong_abi fixture_no_entry fixture_unresolved
   ${AIE_ABI_FIXTURES} fixture_throws_raw ${AIE_BAD_FIXTURES} aie-plugin-host)
+
+# The chain in a child process (aie_isolation) against the bad plugins.
+aie_add_test(test_isolation SOURCES test_isolated_chain.cpp LIBS aie_isolation aie_host_core)
+target_compile_definitions(test_isolation PRIVATE AIE_FIXTURE_DIR="${AIE_FIXTURE_DIR}")
+add_dependencies(test_isolation test_invert ${AIE_BAD_FIXTURES} aie-plugin-host)
+
+# bench_isolation: the isolated chain's overhead per 640x480 frame (label bench; figures in docs/experiments).
+add_executable(bench_isolation bench_isolation.cpp)
+target_link_libraries(bench_isolation PRIVATE aie_isolation aie_host_core Boost::filesystem)
+target_compile_definitions(bench_isolation PRIVATE AIE_FIXTURE_DIR="${AIE_FIXTURE_DIR}")
+add_dependencies(bench_isolation test_invert aie-plugin-host)
+add_test(NAME bench_isolation COMMAND bench_isolation 50)
+set_tests_properties(bench_isolation PROPERTIES LABELS bench)

@@ -17,6 +17,14 @@ if(TARGET aie_pipeline)
   add_dependencies(test_run_reliability_e2e clahe_sub always_fails aie)
   set_tests_properties(${test_run_reliability_e2e_TESTS} PROPERTIES TIMEOUT 600)
 
+  # Bad plugins on the search path and in an isolated chain (tests/host/fixtures/bad), through `aie`.
+  aie_add_test(test_plugin_containment_e2e SOURCES test_plugin_containment_e2e.cpp
+    LIBS aie_sim Boost::filesystem LABELS e2e)
+  target_compile_definitions(test_plugin_containment_e2e PRIVATE
+    AIE_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/host/fixture-plugins/bad" AIE_EXE="$<TARGET_FILE:aie>")
+  add_dependencies(test_plugin_containment_e2e aie aie-plugin-host ${AIE_BAD_FIXTURES})
+  set_tests_properties(${test_plugin_containment_e2e_TESTS} PROPERTIES TIMEOUT 300)
+
   aie_add_test(test_run_e2e SOURCES test_run_e2e.cpp
     LIBS aie_pipeline aie_sim aie_eval aie_camera Boost::filesystem ${OpenCV_LIBS} LABELS e2e)
   add_dependencies(test_run_e2e fusion clahe_sub dcp_uti)

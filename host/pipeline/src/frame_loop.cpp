@@ -121,7 +121,8 @@ FrameLoopResult run_frame_loop(OpenedRun& run, const RunOptions& o, RunSummary& 
     loop.last_timestamp = frame.timestamp;
     aie::host::FrameEnhancement enh;
     try {
-      enh = run.chain->process(frame.image, frame.index, frame.timestamp);
+      enh = run.isolated ? run.isolated->process(frame.image, frame.index, frame.timestamp)
+                         : run.chain->process(frame.image, frame.index, frame.timestamp);
     } catch (const std::exception& e) {
       stop(ExitStatus::plugin_failure, "plugin_failure", frame_context(frame) + e.what());
       break;
@@ -157,6 +158,8 @@ FrameLoopResult run_frame_loop(OpenedRun& run, const RunOptions& o, RunSummary& 
       show_progress(loop.frames, expected, seconds_since(t_start), tracked, enh);
   }
   if (progress_line_open) std::cerr << '\n';
+  sum.plugins_isolated = run.isolated != nullptr;
+  if (run.isolated) sum.contained_plugin_failures = run.isolated->contained_failures();
   // fps counts the frame loop only: the final BA after it is reported apart.
   loop.loop_s = seconds_since(t_start);
   if (progress && run.slam_config.final_ba_iterations > 0) std::cerr << "final BA over the whole map...\n";

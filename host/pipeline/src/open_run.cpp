@@ -123,13 +123,29 @@ std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
     boost::system::error_code ec;
     if (!fs::exists(p, ec)) throw std::runtime_error("--plugin-path " + p + ": no such file or directory");
   }
-  aie::host::PluginRegistry::Options ro;
-  ro.extra_dirs = o.plugin_paths;
-  for (const auto& d : run->mission.plugin_dirs()) ro.extra_dirs.push_back(d);
-  run->registry = std::make_unique<aie::host::PluginRegistry>(aie::host::PluginRegistry::discover(ro));
-  aie::host::validate_mission(run->mission, *run->registry);
-  run->chain = std::make_unique<aie::host::EnhancementChain>(run->mission, *run->registry,
-                                                             aie::host::EnhancementChain::Options{o.strict_plugins});
+  const auto& isolation = run->mission.config.isolation();
+  if (o.isolate_plugins || isolation.isolate_plugins()) {
+    // The child discovers, validates and builds the chain, so that no plugin is loaded in this process.
+    aie::isolation::IsolatedChain::Options io;
+    io.mission = o.mission;
+    io.plugin_paths = o.plugin_paths;
+    io.strict = o.strict_plugins;
+    io.frame_timeout_s = o.plugin_timeout_s > 0 ? o.plugin_timeout_s
+                         : isolation.has_frame_timeout_s() ? isolation.frame_timeout_s()
+                                                           : 2.0;
+    if (!(io.frame_timeout_s > 0) || io.frame_timeout_s > 3600)
+      throw std::runtime_error(run->mission.where("isolation.frame_timeout_s") +
+                               "isolation.frame_timeout_s must be in (0, 3600] seconds");
+    run->isolated = std::make_unique<aie::isolation::IsolatedChain>(io);
+  } else {
+    aie::host::PluginRegistry::Options ro;
+    ro.extra_dirs = o.plugin_paths;
+    for (const auto& d : run->mission.plugin_dirs()) ro.extra_dirs.push_back(d);
+    run->registry = std::make_unique<aie::host::PluginRegistry>(aie::host::PluginRegistry::discover(ro));
+    aie::host::validate_mission(run->mission, *run->registry);
+    run->chain = std::make_unique<aie::host::EnhancementChain>(run->mission, *run->registry,
+                                                               aie::host::EnhancementChain::Options{o.strict_plugins});
+  }
 
   aie::dataset::OpenOptions dopts;
   dopts.fps = o.image_fps;

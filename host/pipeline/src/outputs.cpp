@@ -223,6 +223,10 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
   JsonObject labels;
   for (const auto& [label, count] : sum.labels) labels.add(label, count);
   m.add("labels", labels);
+  m.add("plugins_isolated", sum.plugins_isolated);
+  JsonObject contained;
+  for (const auto& [plugin, count] : sum.contained_plugin_failures) contained.add(plugin, static_cast<long long>(count));
+  m.add("plugin_failures", contained);
   return m;
 }
 

@@ -16,6 +16,7 @@
 #include "aie/host/enhancement_chain.hpp"
 #include "aie/host/mission.hpp"
 #include "aie/host/plugin_registry.hpp"
+#include "aie/isolation/isolated_chain.hpp"
 #include "aie/pipeline/run.hpp"
 #include "aie/slam/system.hpp"
 #include "output_files.hpp"
@@ -52,7 +53,8 @@ struct OpenedRun {
   aie::host::Mission mission;
   // The chain refers to the registry: both live here, the registry first.
   std::unique_ptr<aie::host::PluginRegistry> registry;
-  std::unique_ptr<aie::host::EnhancementChain> chain;
+  std::unique_ptr<aie::host::EnhancementChain> chain;  // in process, unless isolated is set
+  std::unique_ptr<aie::isolation::IsolatedChain> isolated;
   std::unique_ptr<aie::dataset::SequenceReader> sequence;
   std::string camera_source;                 // the file the camera came from
   aie::camera::PinholeCamera source_camera;  // as calibrated, the size the frames are recorded at

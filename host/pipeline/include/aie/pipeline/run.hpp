@@ -44,6 +44,10 @@ struct RunOptions {
   double image_fps = 0;             // for a plain image folder
   bool skip_bad_frames = true;      // else a missing/corrupt frame is fatal
   bool strict_plugins = false;      // a plugin failure on a frame is fatal
+  // The chain runs in a child process (aie::isolation::IsolatedChain), as
+  // the mission's isolation { isolate_plugins } also asks.
+  bool isolate_plugins = false;
+  double plugin_timeout_s = 0;      // the isolated chain's limit per frame; 0: the mission's, else 2 s
   bool deterministic = false;       // overrides the mission's slam.deterministic when set
   bool threaded_mapping = true;     // local mapping in its own thread (ignored when deterministic)
   int64_t max_frames = -1;
@@ -90,6 +94,10 @@ struct RunSummary {
   bool has_init_error = false;
   aie::eval::MotionError init_error;
   std::map<std::string, int> labels;  // frames per classifier label
+  bool plugins_isolated = false;      // the chain ran in a child process
+  // Isolated: the frames whose plugin ended the child (a crash, abort, exit
+  // or the time limit), by plugin ("unidentified" when none was named).
+  std::map<std::string, int64_t> contained_plugin_failures;
   std::vector<std::pair<double, std::string>> frame_labels;  // (timestamp, label) per labelled frame
 };
 

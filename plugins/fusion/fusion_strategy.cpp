@@ -131,7 +131,8 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
   if (label_turbid && !a.metrics().has_uism())
     throw std::invalid_argument("fusion: a " + label + " frame needs its UISM measured");
 
-  // Each degradation the label claims, kept only where the evidence backs it.
+  // Each degradation the label claims, kept only where the evidence backs it
+  // (docs/design/0003-fusion-plan-lighter-than-label.md).
   std::ostringstream veto;
   bool dark = label_dark, turbid = label_turbid;
   if (dark) {

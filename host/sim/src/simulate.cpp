@@ -224,6 +224,8 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = camera_orientation(heading, tilt * kPi / 180.0, rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08));
     T.translation() = Eigen::Vector3d(x, y, z);
+    // Varied captures so that a classifier trained here carries over to other
+    // cameras and water (docs/design/0004-classifier-training-data.md).
     if (o.wide_variation) {
       auto variation = draw_capture_variation(derive_seed(o.seed, 4000000 + static_cast<std::uint64_t>(i)));
       if (o.camera_path) draw_camera_path(derive_seed(o.seed, 5000000 + static_cast<std::uint64_t>(i)), variation);

@@ -20,7 +20,8 @@ namespace aie::pipeline {
 constexpr double kErrorWindowS = 5.0;
 
 // How a run ended, as `aie run`'s exit code (the value) and metrics.json's
-// "exit_status" (exit_status_name) say it; the table is in the README.
+// "exit_status" (exit_status_name) say it; the table is in the README, the
+// reasons in docs/design/0015-how-a-run-ends.md.
 enum class ExitStatus : int {
   ok = 0,                  // complete and initialised
   error = 1,               // anything else: an exception in the SLAM

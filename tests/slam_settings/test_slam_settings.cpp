@@ -19,6 +19,9 @@ using aie::slam_settings::keys;
 
 namespace {
 
+// A file that exists, for the vocabulary key (the check wants one that does).
+std::string shipped_vocabulary() { return std::string(AIE_SOURCE_DIR) + "/slam/place/vocabulary/orb_k10_L5.aievoc"; }
+
 // Every key at a value other than the core's default, and the field it must set.
 struct Expected {
   std::string key, value;
@@ -57,6 +60,10 @@ const std::vector<Expected>& every_key() {
       {"revisit_max_angle_deg", "45", [](const Config& c) { return c.revisit_max_angle_deg == 45; }},
       {"local_ba_iterations", "7", [](const Config& c) { return c.local_ba_iterations == 7; }},
       {"local_ba_window", "10", [](const Config& c) { return c.local_ba_window == 10; }},
+      {"relocalisation_window_s", "0", [](const Config& c) { return c.relocalisation_window_s == 0; }},
+      {"relocalisation_min_inliers", "80", [](const Config& c) { return c.relocalisation_min_inliers == 80; }},
+      {"vocabulary", "\"" + shipped_vocabulary() + "\"",
+       [](const Config& c) { return c.vocabulary == shipped_vocabulary(); }},
       {"live_camera", "true", [](const Config& c) { return !c.wait_for_local_mapping; }},
       {"threaded_mapping", "false", [](const Config& c) { return !c.threaded; }},
       {"deterministic", "true", [](const Config& c) { return c.deterministic; }},
@@ -76,7 +83,8 @@ std::vector<double> every_field(const Config& c) {
           double(c.busy_keyframe_queue), double(c.wait_for_local_mapping), double(c.revisit_keyframes),
           c.revisit_distance, c.revisit_max_angle_deg, double(c.threaded), double(c.deterministic),
           double(c.seed), double(c.local_ba_iterations), double(c.local_ba_window), c.coarse_start_parallax_power,
-          double(c.final_ba_iterations), double(c.final_ba_max_keyframes)};
+          double(c.final_ba_iterations), double(c.final_ba_max_keyframes), c.relocalisation_window_s,
+          double(c.relocalisation_min_inliers), double(c.vocabulary.size())};
 }
 
 aie::host::Mission mission_with(const std::string& slam_lines) {
@@ -161,11 +169,38 @@ TEST(SlamSettings, AValueOutsideItsRangeNamesTheFileLineAndKey) {
   EXPECT_EQ(refusal("  features: 0\n"), "m.pbtxt:3:3: slam.features = 0 is outside [100, 20000]");
   // Every number key has a range.
   for (const auto& e : every_key()) {
-    if (e.value == "true" || e.value == "false" || e.key == "seed") continue;
+    if (e.value == "true" || e.value == "false" || e.key == "seed" || e.key == "vocabulary") continue;
     EXPECT_EQ(refusal("  " + e.key + ": -1000000\n").rfind("m.pbtxt:3:3: slam." + e.key + " = -1000000 is outside [", 0),
               0u)
         << e.key;
   }
+}
+
+TEST(SlamSettings, TheRelocalisationKeysKeepToWhatTheCoreTakes) {
+  // 0 turns relocalisation off: a value, not a refusal.
+  EXPECT_EQ(refusal("  relocalisation_window_s: 0\n"), "");
+  EXPECT_EQ(refusal("  relocalisation_window_s: 60\n"), "");
+  EXPECT_EQ(refusal("  relocalisation_window_s: -0.5\n"),
+            "m.pbtxt:3:3: slam.relocalisation_window_s = -0.5 is outside [0, 60]");
+  EXPECT_EQ(refusal("  relocalisation_window_s: 61\n"), "m.pbtxt:3:3: slam.relocalisation_window_s = 61 is outside [0, 60]");
+  // The core throws below 10 inliers.
+  EXPECT_EQ(refusal("  relocalisation_min_inliers: 10\n"), "");
+  EXPECT_EQ(refusal("  relocalisation_min_inliers: 9\n"),
+            "m.pbtxt:3:3: slam.relocalisation_min_inliers = 9 is outside [10, 100000]");
+}
+
+TEST(SlamSettings, AVocabularyThatIsNotAFileIsRefusedAtItsLine) {
+  // Empty is the shipped vocabulary, as unset.
+  EXPECT_EQ(refusal("  vocabulary: \"\"\n"), "");
+  Config c;
+  apply(mission_with("  vocabulary: \"\"\n").config.slam(), c);
+  EXPECT_EQ(c.vocabulary, "");
+  EXPECT_EQ(refusal("  vocabulary: \"" + shipped_vocabulary() + "\"\n"), "");
+  EXPECT_EQ(refusal("  features: 1500\n  vocabulary: \"no/such.aievoc\"\n"),
+            "m.pbtxt:4:3: slam.vocabulary: no such file: no/such.aievoc");
+  // A folder is no vocabulary either.
+  EXPECT_EQ(refusal("  vocabulary: \"" + std::string(AIE_SOURCE_DIR) + "\"\n"),
+            "m.pbtxt:3:3: slam.vocabulary: not a file: " + std::string(AIE_SOURCE_DIR));
 }
 
 TEST(SlamSettings, KeysThatBoundEachOtherAreCheckedTogether) {

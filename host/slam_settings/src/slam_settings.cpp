@@ -1,10 +1,13 @@
 #include "aie/slam_settings/slam_settings.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 #include <variant>
 
@@ -17,7 +20,8 @@ namespace aie::slam_settings {
 
 namespace {
 
-using ConfigField = std::variant<int Config::*, double Config::*, bool Config::*, uint64_t Config::*>;
+using ConfigField =
+    std::variant<int Config::*, double Config::*, bool Config::*, uint64_t Config::*, std::string Config::*>;
 
 constexpr double kAny = std::numeric_limits<double>::infinity();
 
@@ -62,6 +66,9 @@ const Key kKeys[] = {
     {"revisit_max_angle_deg", &Config::revisit_max_angle_deg, 1, 89},
     {"local_ba_iterations", &Config::local_ba_iterations, 0, 1000},
     {"local_ba_window", &Config::local_ba_window, 1, 1000},
+    {"relocalisation_window_s", &Config::relocalisation_window_s, 0, 60},
+    {"relocalisation_min_inliers", &Config::relocalisation_min_inliers, 10, 100000},
+    {"vocabulary", &Config::vocabulary},
     {"live_camera", &Config::wait_for_local_mapping, -kAny, kAny, true},
     {"threaded_mapping", &Config::threaded},
     {"deterministic", &Config::deterministic},
@@ -74,7 +81,7 @@ const pb::FieldDescriptor& field_of(const Key& key) {
   return *f;
 }
 
-// A set key's value as a number; NaN for a bool (no range).
+// A set key's value as a number; NaN for a bool or a string (no range).
 double number_of(const aie::v1::SlamSettings& s, const pb::FieldDescriptor& f) {
   const pb::Reflection& r = *s.GetReflection();
   switch (f.cpp_type()) {
@@ -91,6 +98,7 @@ constexpr pb::FieldDescriptor::CppType cpp_type_of() {
   if constexpr (std::is_same_v<T, bool>) return pb::FieldDescriptor::CPPTYPE_BOOL;
   if constexpr (std::is_same_v<T, uint64_t>) return pb::FieldDescriptor::CPPTYPE_UINT64;
   if constexpr (std::is_same_v<T, int>) return pb::FieldDescriptor::CPPTYPE_INT32;
+  if constexpr (std::is_same_v<T, std::string>) return pb::FieldDescriptor::CPPTYPE_STRING;
   return pb::FieldDescriptor::CPPTYPE_DOUBLE;
 }
 
@@ -103,6 +111,20 @@ std::string text_of(const aie::v1::SlamSettings& s, const pb::FieldDescriptor& f
   return o.str();
 }
 
+// A file key: empty means the core's own choice; a named file must be a
+// readable regular file, since the core refuses to start without it.
+std::optional<Problem> check_file(const Key& key, const std::string& path) {
+  if (path.empty()) return std::nullopt;
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  const char* why = !std::filesystem::exists(status)          ? "no such file: "
+                    : !std::filesystem::is_regular_file(status) ? "not a file: "
+                    : !std::ifstream(path)                      ? "cannot read: "
+                                                                : nullptr;
+  if (why == nullptr) return std::nullopt;
+  return Problem{std::string("slam.") + key.name, std::string("slam.") + key.name + ": " + why + path};
+}
+
 }  // namespace
 
 std::optional<Problem> check(const aie::v1::SlamSettings& s) {
@@ -110,6 +132,10 @@ std::optional<Problem> check(const aie::v1::SlamSettings& s) {
   for (const Key& key : kKeys) {
     const auto& f = field_of(key);
     if (!r.HasField(s, &f) || f.cpp_type() == pb::FieldDescriptor::CPPTYPE_BOOL) continue;
+    if (f.cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING) {
+      if (const auto problem = check_file(key, r.GetString(s, &f))) return problem;
+      continue;
+    }
     const double v = number_of(s, f);
     if (!(v >= key.min && v <= key.max)) {  // NaN too
       std::ostringstream o;
@@ -146,6 +172,8 @@ void apply(const aie::v1::SlamSettings& s, Config& c) {
             c.*member = r.GetUInt64(s, &f);
           else if constexpr (std::is_same_v<T, int>)
             c.*member = r.GetInt32(s, &f);
+          else if constexpr (std::is_same_v<T, std::string>)
+            c.*member = r.GetString(s, &f);
           else
             c.*member = r.GetDouble(s, &f);
         },

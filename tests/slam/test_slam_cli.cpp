@@ -31,7 +31,10 @@ TEST(SlamLogCli, DebugLinesOnlyWithLogLevelDebug) {
   int rc = 0;
   std::string out = run(kAie + " simulate --out " + (dir / "sequence").string() + " --frames 12 --scale 0.5 --quiet", &rc);
   ASSERT_EQ(rc, 0) << out;
-  const std::string run_cmd = kAie + " run --mission baseline --dataset " + (dir / "sequence").string() + " --out " +
+  // Deterministic: local mapping runs in step with tracking, so its debug lines
+  // are there however loaded the machine is (threaded, a 12-frame run can end
+  // before the mapping thread gets to its local BA).
+  const std::string run_cmd = kAie + " run --deterministic --mission baseline --dataset " + (dir / "sequence").string() + " --out " +
                               (dir / "run").string() + " --quiet";
   out = run(run_cmd + " --log-level debug", &rc);
   ASSERT_EQ(rc, 0) << out;

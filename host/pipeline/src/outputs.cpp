@@ -204,6 +204,21 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("local_ba_cut_short", stats.local_ba_aborted)
       .add("final_ba_iterations", cfg.final_ba_iterations)
       .add("final_ba_skipped_maps", stats.final_ba_skipped_maps);
+  // Returns from a loss without a new map (docs/design/0016-relocalisation.md).
+  std::vector<std::string> returns;
+  for (const auto& r : stats.relocalisations) {
+    JsonObject e;
+    e.add("timestamp", r.timestamp)
+        .add("frames_lost", r.frames_lost)
+        .add("seconds_lost", r.seconds_lost)
+        .add("map_id", static_cast<unsigned long long>(r.map_id))
+        .add("other_map", r.other_map);
+    returns.push_back(e.str());
+  }
+  m.add("relocalisations", static_cast<unsigned long>(stats.relocalisations.size()))
+      .add("relocalisation_events", returns)
+      .add("relocalisation_attempts", stats.relocalisation_attempts)
+      .add("keyframes_indexed", stats.keyframes_indexed);
   JsonObject orb;
   orb.add("features", cfg.features)
       .add("levels", cfg.levels)
@@ -291,7 +306,7 @@ void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
 
 FramesCsv::FramesCsv(const std::string& path) : file_(path) {
   file_.append("index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
-               "contrast,confidence,error\n");
+               "contrast,confidence,error,map,relocalized\n");
 }
 
 void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,
@@ -300,7 +315,8 @@ void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEn
   row << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp << ',' << csv_field(enh.label)
         << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms << ',' << slam_ms << ','
         << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
-        << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << '\n';
+        << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << ','
+      << (tr.has_pose ? tr.map_id : -1) << ',' << (tr.relocalized ? 1 : 0) << '\n';
   file_.append(row.str());
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <unordered_set>
 
 #include "aie/slam/data/keyframe.hpp"
@@ -75,6 +76,52 @@ std::vector<int> rotation_consistency_outliers(const std::vector<float>& angle_d
   std::sort(drop.begin(), drop.end());
   return drop;
 }
+
+namespace {
+
+// Keyframe feature i goes to its nearest candidate in the frame if that match is close and
+// unambiguous (ratio test), and the frame feature keeps only the closest keyframe feature offered.
+void offer_best_match(const Features& kf, int i, const Features& fr, const std::vector<unsigned int>& candidates,
+                      double ratio, std::vector<int>& best_for_frame, std::vector<int>& source) {
+  const uchar* d1 = kf.descriptors.ptr<uchar>(i);
+  int best = std::numeric_limits<int>::max(), second = best, best_j = -1;
+  for (unsigned int j : candidates) {
+    const int d = distance_rows(d1, fr.descriptors.ptr<uchar>(static_cast<int>(j)));
+    if (d < best) {
+      second = best;
+      best = d;
+      best_j = static_cast<int>(j);
+    } else if (d < second) {
+      second = d;
+    }
+  }
+  if (best_j < 0 || best > kMatchThresholdLow || best >= ratio * second) return;
+  if (best < best_for_frame[best_j]) {
+    best_for_frame[best_j] = best;
+    source[best_j] = i;
+  }
+}
+
+// Drops matches whose orientation change disagrees with the dominant rotation, then gives the frame
+// the keyframe's map points for the rest; returns how many it gave.
+int assign_rotation_consistent(const KeyFrame& keyframe, Frame& frame, std::vector<int>& source) {
+  const Features& kf = *keyframe.features;
+  const Features& fr = *frame.features;
+  std::vector<float> diffs(fr.size(), -1.0f);
+  for (size_t j = 0; j < fr.size(); ++j)
+    if (source[j] >= 0) diffs[j] = angle_difference(kf.keypoints[source[j]].angle, fr.keypoints[j].angle);
+  for (int j : rotation_consistency_outliers(diffs)) source[j] = -1;
+  int n = 0;
+  for (size_t j = 0; j < fr.size(); ++j) {
+    if (source[j] < 0) continue;
+    frame.map_points[j] = keyframe.map_points[source[j]];
+    frame.outlier[j] = false;
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
 
 int search_for_initialization(const Frame& f1, const Frame& f2, std::vector<Eigen::Vector2d>& prev_matched,
                               std::vector<int>& matches12, double window, double ratio, bool check_orientation,
@@ -228,39 +275,14 @@ int search_by_descriptor(const KeyFrame& keyframe, Frame& frame, double ratio) {
   const Features& fr = *frame.features;
   std::vector<int> best_for_frame(fr.size(), std::numeric_limits<int>::max());
   std::vector<int> source(fr.size(), -1);
+  std::vector<unsigned int> all(fr.size());
+  std::iota(all.begin(), all.end(), 0u);
   for (size_t i = 0; i < keyframe.map_points.size(); ++i) {
     const auto& mp = keyframe.map_points[i];
     if (!mp || mp->bad) continue;
-    const uchar* d1 = kf.descriptors.ptr<uchar>(static_cast<int>(i));
-    int best = std::numeric_limits<int>::max(), second = best, best_j = -1;
-    for (size_t j = 0; j < fr.size(); ++j) {
-      const int d = distance_rows(d1, fr.descriptors.ptr<uchar>(static_cast<int>(j)));
-      if (d < best) {
-        second = best;
-        best = d;
-        best_j = static_cast<int>(j);
-      } else if (d < second) {
-        second = d;
-      }
-    }
-    if (best_j < 0 || best > kMatchThresholdLow || best >= ratio * second) continue;
-    if (best < best_for_frame[best_j]) {
-      best_for_frame[best_j] = best;
-      source[best_j] = static_cast<int>(i);
-    }
+    offer_best_match(kf, static_cast<int>(i), fr, all, ratio, best_for_frame, source);
   }
-  std::vector<float> diffs(fr.size(), -1.0f);
-  for (size_t j = 0; j < fr.size(); ++j)
-    if (source[j] >= 0) diffs[j] = angle_difference(kf.keypoints[source[j]].angle, fr.keypoints[j].angle);
-  for (int j : rotation_consistency_outliers(diffs)) source[j] = -1;
-  int n = 0;
-  for (size_t j = 0; j < fr.size(); ++j) {
-    if (source[j] < 0) continue;
-    frame.map_points[j] = keyframe.map_points[source[j]];
-    frame.outlier[j] = false;
-    ++n;
-  }
-  return n;
+  return assign_rotation_consistent(keyframe, frame, source);
 }
 
 int search_by_bow(const KeyFrame& keyframe, const aie::place::FeatureVector& keyframe_direct, Frame& frame,
@@ -288,38 +310,12 @@ int search_by_bow(const KeyFrame& keyframe, const aie::place::FeatureVector& key
       if (i >= keyframe.map_points.size()) continue;
       const auto& mp = keyframe.map_points[i];
       if (!mp || mp->bad) continue;
-      const uchar* d1 = kf.descriptors.ptr<uchar>(static_cast<int>(i));
-      int best = std::numeric_limits<int>::max(), second = best, best_j = -1;
-      for (unsigned int j : b->second) {
-        const int d = distance_rows(d1, fr.descriptors.ptr<uchar>(static_cast<int>(j)));
-        if (d < best) {
-          second = best;
-          best = d;
-          best_j = static_cast<int>(j);
-        } else if (d < second) {
-          second = d;
-        }
-      }
-      if (best_j < 0 || best > kMatchThresholdLow || best >= ratio * second) continue;
-      if (best < best_for_frame[best_j]) {
-        best_for_frame[best_j] = best;
-        source[best_j] = static_cast<int>(i);
-      }
+      offer_best_match(kf, static_cast<int>(i), fr, b->second, ratio, best_for_frame, source);
     }
     ++a;
     ++b;
   }
-  std::vector<float> diffs(fr.size(), -1.0f);
-  for (size_t j = 0; j < fr.size(); ++j)
-    if (source[j] >= 0) diffs[j] = angle_difference(kf.keypoints[source[j]].angle, fr.keypoints[j].angle);
-  for (int j : rotation_consistency_outliers(diffs)) source[j] = -1;
-  int n = 0;
-  for (size_t j = 0; j < fr.size(); ++j) {
-    if (source[j] < 0) continue;
-    frame.map_points[j] = keyframe.map_points[source[j]];
-    ++n;
-  }
-  return n;
+  return assign_rotation_consistent(keyframe, frame, source);
 }
 
 int search_by_projection(Frame& frame, const KeyFrame& keyframe, double radius_px, int max_distance) {

@@ -101,44 +101,20 @@ class AbiInstance {
   CreateResult created_;
 };
 
-// Parameter sets. Integers may be given as whole numbers to params().
+// Parameter sets, built by the SDK harness's helpers so that tests and plugin
+// authors make them one way. Integers may be given as whole numbers to params().
+using aie::sdk::testing::integer;
+using aie::sdk::testing::number;
+using aie::sdk::testing::text;
 inline aie::v1::ParamSet params(std::initializer_list<std::pair<std::string, double>> numbers) {
-  aie::v1::ParamSet ps;
-  for (const auto& [name, value] : numbers) {
-    auto* p = ps.add_params();
-    p->set_name(name);
-    p->set_number(value);
-  }
-  return ps;
+  return aie::sdk::testing::params(numbers);
 }
 inline aie::v1::ParamSet& with_flag(aie::v1::ParamSet& ps, const std::string& name, bool value) {
-  auto* p = ps.add_params();
-  p->set_name(name);
-  p->set_flag(value);
+  *ps.add_params() = aie::sdk::testing::flag(name, value);
   return ps;
 }
 inline aie::v1::ParamSet params_with(std::initializer_list<aie::v1::Param> list) {
-  aie::v1::ParamSet ps;
-  for (const auto& p : list) *ps.add_params() = p;
-  return ps;
-}
-inline aie::v1::Param text(const std::string& name, const std::string& v) {
-  aie::v1::Param p;
-  p.set_name(name);
-  p.set_text(v);
-  return p;
-}
-inline aie::v1::Param integer(const std::string& name, int64_t v) {
-  aie::v1::Param p;
-  p.set_name(name);
-  p.set_integer(v);
-  return p;
-}
-inline aie::v1::Param number(const std::string& name, double v) {
-  aie::v1::Param p;
-  p.set_name(name);
-  p.set_number(v);
-  return p;
+  return aie::sdk::testing::params(list);
 }
 
 }  // namespace aie::test

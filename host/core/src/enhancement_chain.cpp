@@ -32,6 +32,21 @@ std::string describe_steps(const google::protobuf::RepeatedPtrField<aie::v1::Ste
 
 }  // namespace
 
+cv::Mat frame_as_bgr(const cv::Mat& frame, uint64_t index) {
+  if (frame.empty()) throw PluginError("frame " + std::to_string(index) + " is empty");
+  cv::Mat bgr;
+  if (frame.type() == CV_8UC3) {
+    bgr = frame;
+  } else if (frame.type() == CV_8UC1) {
+    cv::cvtColor(frame, bgr, cv::COLOR_GRAY2BGR);
+  } else if (frame.type() == CV_8UC4) {
+    cv::cvtColor(frame, bgr, cv::COLOR_BGRA2BGR);
+  } else {
+    throw PluginError("frame " + std::to_string(index) + ": only 8-bit gray, BGR or BGRA frames are supported");
+  }
+  return bgr;
+}
+
 std::string describe_plan(const aie::v1::EnhancementPlan& plan) {
   std::string s;
   for (const auto& stage : plan.stages()) {
@@ -212,17 +227,7 @@ cv::Mat EnhancementChain::run_plan(const aie::v1::EnhancementPlan& plan, const c
 FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index, double timestamp) {
   const auto t_start = std::chrono::steady_clock::now();
   FrameEnhancement r;
-  if (frame.empty()) throw PluginError("frame " + std::to_string(index) + " is empty");
-  cv::Mat bgr;
-  if (frame.type() == CV_8UC3) {
-    bgr = frame;
-  } else if (frame.type() == CV_8UC1) {
-    cv::cvtColor(frame, bgr, cv::COLOR_GRAY2BGR);
-  } else if (frame.type() == CV_8UC4) {
-    cv::cvtColor(frame, bgr, cv::COLOR_BGRA2BGR);
-  } else {
-    throw PluginError("frame " + std::to_string(index) + ": only 8-bit gray, BGR or BGRA frames are supported");
-  }
+  const cv::Mat bgr = frame_as_bgr(frame, index);
   r.image = bgr;
   if (any_frame_ && index <= frame_.index) frame_.run_id = next_run_id();
   any_frame_ = true;

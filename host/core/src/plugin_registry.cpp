@@ -103,18 +103,6 @@ bool parse_scan_message(const std::string& msg, ScanResult& r) {
   return r.ok;
 }
 
-std::string signal_text(int sig) {
-  switch (sig) {
-    case SIGSEGV: return "SIGSEGV";
-    case SIGABRT: return "SIGABRT";
-    case SIGBUS: return "SIGBUS";
-    case SIGFPE: return "SIGFPE";
-    case SIGILL: return "SIGILL";
-    case SIGKILL: return "SIGKILL";
-    default: return "signal " + std::to_string(sig);
-  }
-}
-
 // Reads the file in a child process: the scanner executable when there is
 // one, else a fork of this process; the child's stdout goes to stderr so
 // that a plugin printing cannot garble a command's output.
@@ -180,7 +168,7 @@ ScanResult scan_in_subprocess(const std::string& path, double timeout_s) {
   if (parse_scan_message(msg, r)) return r;
   r.ok = false;
   if (WIFSIGNALED(status)) {
-    r.reason = path + ": loading it killed the scanning process with " + signal_text(WTERMSIG(status)) +
+    r.reason = path + ": loading it killed the scanning process with " + signal_name(WTERMSIG(status)) +
                (WTERMSIG(status) == SIGABRT ? " (an exception or abort in its initialiser?)" : "");
   } else if (WIFEXITED(status)) {
     r.reason = path + ": loading it ended the scanning process (exit status " +
@@ -219,6 +207,18 @@ bool parse_cache_line(const std::string& line, std::string& path, std::string& s
 }
 
 }  // namespace
+
+std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGSEGV: return "SIGSEGV";
+    case SIGABRT: return "SIGABRT";
+    case SIGBUS: return "SIGBUS";
+    case SIGFPE: return "SIGFPE";
+    case SIGILL: return "SIGILL";
+    case SIGKILL: return "SIGKILL";
+    default: return "signal " + std::to_string(sig);
+  }
+}
 
 std::string plugin_cache_file() {
   if (const char* env = std::getenv("AIE_PLUGIN_CACHE")) return env;

@@ -177,18 +177,6 @@ std::string receive(int fd, double timeout_s, bool* eof, bool* timed_out) {
   }
 }
 
-std::string signal_name(int sig) {
-  switch (sig) {
-    case SIGSEGV: return "SIGSEGV";
-    case SIGABRT: return "SIGABRT";
-    case SIGBUS: return "SIGBUS";
-    case SIGFPE: return "SIGFPE";
-    case SIGILL: return "SIGILL";
-    case SIGKILL: return "SIGKILL";
-    default: return "signal " + std::to_string(sig);
-  }
-}
-
 // ---- the child's side ----
 
 struct PluginFile {
@@ -456,7 +444,7 @@ std::string IsolatedChain::end_child_after_failure(bool timed_out, uint64_t inde
   } else if (what == "exit" || (WIFEXITED(status) && what.empty())) {
     o << "ended the plugin host with exit(" << (WIFEXITED(status) ? WEXITSTATUS(status) : -1) << ")";
   } else if (WIFSIGNALED(status)) {
-    o << "crashed the plugin host (" << signal_name(WTERMSIG(status)) << ")";
+    o << "crashed the plugin host (" << aie::host::signal_name(WTERMSIG(status)) << ")";
   } else {
     o << "ended the plugin host";
   }
@@ -469,17 +457,7 @@ std::string IsolatedChain::end_child_after_failure(bool timed_out, uint64_t inde
 
 aie::host::FrameEnhancement IsolatedChain::process(const cv::Mat& frame, uint64_t index, double timestamp) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (frame.empty()) throw PluginError("frame " + std::to_string(index) + " is empty");
-  cv::Mat bgr;
-  if (frame.type() == CV_8UC3) {
-    bgr = frame;
-  } else if (frame.type() == CV_8UC1) {
-    cv::cvtColor(frame, bgr, cv::COLOR_GRAY2BGR);
-  } else if (frame.type() == CV_8UC4) {
-    cv::cvtColor(frame, bgr, cv::COLOR_BGRA2BGR);
-  } else {
-    throw PluginError("frame " + std::to_string(index) + ": only 8-bit gray, BGR or BGRA frames are supported");
-  }
+  const cv::Mat bgr = aie::host::frame_as_bgr(frame, index);
   const size_t bytes = bgr.total() * 3;
   if (pid_ > 0 && bytes > frame_capacity_) stop_child();  // a larger frame: a larger region
   if (pid_ <= 0) {

@@ -44,6 +44,11 @@ struct FrameEnhancement {
   std::string error;
 };
 
+// The frame as the chain's plugins get it, 8-bit BGR (the frame itself when
+// it is BGR); throws PluginError naming frame `index` for an empty frame or
+// another type, so that the in-process and the isolated chain accept the same.
+cv::Mat frame_as_bgr(const cv::Mat& frame, uint64_t index);
+
 // One line for logs: "dcp_uti>clahe_sub", "[a|b]", "none".
 std::string describe_plan(const aie::v1::EnhancementPlan& plan);
 

@@ -113,4 +113,8 @@ std::string plugin_host_executable();
 // as hex>" or "refused\n<reason>" to fd. Returns the exit status to use.
 int scan_plugin_to_fd(int fd, const std::string& path);
 
+// "SIGSEGV", "SIGABRT", ... or "signal N": how a child process that a plugin
+// killed is named in the messages of the scan and of the isolated chain.
+std::string signal_name(int sig);
+
 }  // namespace aie::host

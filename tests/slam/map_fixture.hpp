@@ -4,12 +4,29 @@
 
 #include <memory>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "aie/slam/data/map.hpp"
 #include "synthetic_scene.hpp"
 
 namespace aie::slam::test {
+
+// A frame at T_cw of these features, with no matches yet, as the core's
+// frames start (timestamps 20 per second).
+inline Frame assemble_frame(uint64_t id, const Eigen::Isometry3d& T_cw, std::shared_ptr<const CameraGeometry> camera,
+                            std::shared_ptr<const ScalePyramid> pyramid, std::shared_ptr<Features> features) {
+  Frame frame;
+  frame.id = id;
+  frame.timestamp = 0.05 * id;
+  frame.camera = std::move(camera);
+  frame.pyramid = std::move(pyramid);
+  frame.T_cw = T_cw;
+  frame.map_points.assign(features->size(), nullptr);
+  frame.outlier.assign(features->size(), false);
+  frame.features = std::move(features);
+  return frame;
+}
 
 struct MapFixture {
   std::shared_ptr<const CameraGeometry> camera = std::make_shared<CameraGeometry>(test_camera());
@@ -36,16 +53,7 @@ struct MapFixture {
     }
     f->descriptors = cv::Mat::zeros(static_cast<int>(world_points.size()), 32, CV_8U);
     f->grid.build(f->undistorted, *camera);
-    Frame frame;
-    frame.id = id;
-    frame.timestamp = 0.05 * id;
-    frame.camera = camera;
-    frame.pyramid = pyramid;
-    frame.features = f;
-    frame.T_cw = T_cw;
-    frame.map_points.assign(world_points.size(), nullptr);
-    frame.outlier.assign(world_points.size(), false);
-    return frame;
+    return assemble_frame(id, T_cw, camera, pyramid, f);
   }
 };
 

@@ -37,16 +37,7 @@ Frame rendered_frame(const test::SyntheticRoom& room, const Eigen::Isometry3d& T
   extractor.extract(gray, f->keypoints, f->descriptors);
   for (const auto& kp : f->keypoints) f->undistorted.emplace_back(kp.pt.x, kp.pt.y);
   f->grid.build(f->undistorted, *camera);
-  Frame frame;
-  frame.id = id;
-  frame.timestamp = 0.05 * id;
-  frame.camera = camera;
-  frame.pyramid = pyramid;
-  frame.features = f;
-  frame.T_cw = T_wc.inverse();
-  frame.map_points.assign(f->size(), nullptr);
-  frame.outlier.assign(f->size(), false);
-  return frame;
+  return test::assemble_frame(id, T_wc.inverse(), camera, pyramid, f);
 }
 
 // The room seen along a 1 m circle, one keyframe every 10 frames (15 degrees
@@ -119,6 +110,16 @@ std::shared_ptr<KeyFrame> keyframe_with_points(DescribedFixture& fx, Map& map, u
   }
   return kf;
 }
+
+// The place the relocaliser tests come back to: one keyframe seeing the 300
+// fixture points from row pose 0, in a map and indexed in the database.
+struct MappedPlace {
+  DescribedFixture fx{300};
+  std::shared_ptr<Map> map = std::make_shared<Map>(0);
+  KeyFrameDatabase db{vocabulary().word_count()};
+  std::shared_ptr<KeyFrame> kf = keyframe_with_points(fx, *map, 0, test::row_pose(0));
+  MappedPlace() { db.add(map, kf, compute_words(vocabulary(), kf->features->descriptors)); }
+};
 
 // Of a group of covisible keyframes only the best scored is returned, with the
 // group's accumulated score; an unconnected keyframe stands alone.
@@ -201,12 +202,9 @@ TEST(KeyFrameDatabase, LocalMappingIndexesWhatItTakesAndRemovesWhatItCulls) {
 // (no motion model could bridge that): the database finds the keyframe, PnP
 // and the pose optimisation put the frame where it is.
 TEST(Relocalizer, FindsThePoseAfterAJumpByPnp) {
-  DescribedFixture fx(300);
-  auto map = std::make_shared<Map>(0);
-  KeyFrameDatabase db(vocabulary().word_count());
-  auto kf = keyframe_with_points(fx, *map, 0, test::row_pose(0));
-  db.add(map, kf, compute_words(vocabulary(), kf->features->descriptors));
-  const Relocalizer relocalizer(vocabulary(), db, 50);
+  MappedPlace place;
+  DescribedFixture& fx = place.fx;
+  const Relocalizer relocalizer(vocabulary(), place.db, 50);
   std::mt19937 rng(4);
   const Eigen::Isometry3d truth = test::perturbed(test::row_pose(0), 0.25, 4.0, rng);
   Frame frame = fx.frame(7, truth, 0.5);
@@ -225,12 +223,9 @@ TEST(Relocalizer, FindsThePoseAfterAJumpByPnp) {
 // A view of another place (other descriptors at the same pixels) finds no
 // candidate worth a pose; a view of too few matches is refused and leaves no matches.
 TEST(Relocalizer, RefusesAViewOfAnotherPlace) {
-  DescribedFixture fx(300);
-  auto map = std::make_shared<Map>(0);
-  KeyFrameDatabase db(vocabulary().word_count());
-  auto kf = keyframe_with_points(fx, *map, 0, test::row_pose(0));
-  db.add(map, kf, compute_words(vocabulary(), kf->features->descriptors));
-  const Relocalizer relocalizer(vocabulary(), db, 50);
+  MappedPlace place;
+  DescribedFixture& fx = place.fx;
+  const Relocalizer relocalizer(vocabulary(), place.db, 50);
   DescribedFixture other(300, 77);
   Frame frame = other.frame(7, test::row_pose(0), 0.5);
   for (const auto& c : relocalizer.candidates(frame)) {

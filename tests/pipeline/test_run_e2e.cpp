@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
@@ -681,4 +684,95 @@ TEST(RunE2E, AdaptiveMissionLabelsFramesAndEnhancesDegradedWater) {
                    (s.labels.count("lowlight_turbid") ? s.labels.at("lowlight_turbid") : 0);
   EXPECT_GE(dark, 24);
   EXPECT_NE(slurp(fs::path(o.out_dir) / "frames.csv").find(",lowlight,clahe_sub,"), std::string::npos);
+}
+
+namespace {
+
+// The pool loop with frames [first, first + count) black, as a camera whose
+// light fails, in the sequence folder itself (the PNGs of those frames
+// replaced); the first good frame after the gap is on the second lap, over
+// ground mapped about 20 s earlier (docs/experiments/2026-12-22-relocalisation.md).
+fs::path loop_with_blackout(const std::string& name, int frames, int first, int count) {
+  const fs::path seq = simulated(name, "normal", frames, 1);
+  std::ifstream list((seq / "rgb.txt").string());
+  std::string line;
+  int index = 0;
+  while (std::getline(list, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (index >= first && index < first + count) {
+      const std::string png = (seq / line.substr(line.find(' ') + 1)).string();
+      const cv::Mat image = cv::imread(png, cv::IMREAD_UNCHANGED);
+      EXPECT_FALSE(image.empty()) << png;
+      cv::imwrite(png, cv::Mat::zeros(image.size(), image.type()));
+    }
+    ++index;
+  }
+  EXPECT_EQ(index, frames);
+  return seq;
+}
+
+// The map and relocalized columns of frames.csv (its last two), by row.
+std::vector<std::pair<int, int>> map_columns(const fs::path& out_dir) {
+  std::ifstream csv((out_dir / "frames.csv").string());
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header.substr(header.rfind(",error,")), ",error,map,relocalized") << "appended after the old columns";
+  std::vector<std::pair<int, int>> out;
+  while (std::getline(csv, row)) {
+    const size_t last = row.rfind(','), before = row.rfind(',', last - 1);
+    out.emplace_back(std::stoi(row.substr(before + 1, last - before - 1)), std::stoi(row.substr(last + 1)));
+  }
+  return out;
+}
+
+}  // namespace
+
+// 2 s without light on the second lap: the run comes back into its one map
+// by relocalisation, and metrics.json and frames.csv say so; with the
+// mission's relocalisation_window_s: 0 the same gap starts a second map.
+TEST(RunE2E, ABlackoutOverMappedGroundReturnsToTheMapAndSaysSo) {
+  const int frames = 520, first_black = 460, black = 40;
+  const fs::path seq = loop_with_blackout("blackout", frames, first_black, black);
+  auto o = options(seq, "blackout_baseline");
+  aie::pipeline::run(o);
+  const Json m = metrics_of(o.out_dir);
+  EXPECT_EQ(m["maps"], 1) << m;
+  ASSERT_GE(m["relocalisations"].get<int>(), 1) << m;
+  ASSERT_EQ(m["relocalisation_events"].size(), m["relocalisations"].get<size_t>()) << m;
+  const Json& back = m["relocalisation_events"][0];
+  std::printf("relocalisation: %s\n", back.dump().c_str());
+  // The first good frame is at 25 s (20 fps); the loss came at or after the first black frame.
+  EXPECT_GE(back["timestamp"].get<double>(), (first_black + black) / 20.0 - 1e-6) << back;
+  EXPECT_GE(back["frames_lost"].get<int>(), 1) << back;
+  EXPECT_LE(back["frames_lost"].get<int>(), black + 20) << back;
+  EXPECT_GT(back["seconds_lost"].get<double>(), 0) << back;
+  EXPECT_EQ(back["map_id"], 0) << back;
+  EXPECT_EQ(back["other_map"], false) << back;
+  EXPECT_GE(m["relocalisation_attempts"].get<int>(), 1) << m;
+  EXPECT_GE(m["keyframes_indexed"].get<int>(), 10) << m;
+
+  const auto rows = map_columns(o.out_dir);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(frames));
+  int posed_after = 0, relocalized = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_TRUE(rows[i].first == 0 || rows[i].first == -1) << "row " << i << ": map " << rows[i].first;
+    if (i >= static_cast<size_t>(first_black + black) && rows[i].first == 0) ++posed_after;
+    if (rows[i].second == 1) {
+      ++relocalized;
+      EXPECT_EQ(rows[i].first, 0) << "row " << i << ": a relocalised frame has its pose";
+    }
+  }
+  EXPECT_EQ(relocalized, m["relocalisations"].get<int>());
+  EXPECT_GE(posed_after, frames - first_black - black - 5) << "the frames after the gap are posed in map 0";
+
+  // Without relocalisation (the mission's key reaches the core), a new map.
+  auto off = options(seq, "blackout_no_reloc", mission_with_slam("no_reloc", "relocalisation_window_s: 0"));
+  aie::pipeline::run(off);
+  const Json n = metrics_of(off.out_dir);
+  EXPECT_EQ(n["relocalisations"], 0) << n;
+  EXPECT_EQ(n["maps"], 2) << n;
+  EXPECT_EQ(n["relocalisation_attempts"], 0) << n;
+  int in_map_1 = 0;
+  for (const auto& [map, relocalised] : map_columns(off.out_dir)) in_map_1 += map == 1 && relocalised == 0;
+  EXPECT_GT(in_map_1, 0) << "frames.csv's map column names the new map";
 }

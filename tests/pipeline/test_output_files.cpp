@@ -6,35 +6,22 @@
 #include <unistd.h>
 
 #include <csignal>
-#include <fstream>
-#include <sstream>
 
 #include <boost/filesystem.hpp>
 
 #include "aie/pipeline/stop_signals.hpp"
 #include "output_files.hpp"
+#include "run_support.hpp"
 
 namespace fs = boost::filesystem;
 using namespace aie::pipeline;
+using aie::test::slurp;
 
 namespace {
 
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / fs::unique_path("aie-output-files-%%%%-%%%%");
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    boost::system::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
+struct TempDir : aie::test::WorkDir {
+  TempDir() : WorkDir("aie-output-files") {}
 };
-
-std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 // The message of the OutputError that `write` throws; empty when none.
 template <typename Write>

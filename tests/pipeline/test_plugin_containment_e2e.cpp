@@ -4,89 +4,42 @@
 // --isolate-plugins (or the mission's isolation { }) a plugin that crashes or
 // overruns the per-frame limit costs its frame, is named, and is counted in
 // metrics.json, and under --strict the run ends with the plugin-failure code.
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
 
-#include "aie/sim/simulate.hpp"
+#include "run_support.hpp"
 
 namespace fs = boost::filesystem;
+using aie::test::slurp;
 using Json = nlohmann::json;
 
 namespace {
 
 const std::string kBad = AIE_BAD_PLUGIN_DIR;
 
-struct WorkDir {
-  fs::path path = fs::temp_directory_path() / fs::unique_path("aie-containment-%%%%-%%%%");
-  WorkDir() { fs::create_directories(path); }
-  ~WorkDir() {
-    boost::system::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
 const fs::path& work() {
-  static const WorkDir dir;
+  static const aie::test::WorkDir dir("aie-containment");
   return dir.path;
 }
 
 const fs::path& sequence() {
-  static const fs::path seq = [] {
-    aie::sim::SimulateOptions o;
-    o.out_dir = (work() / "seq").string();
-    o.trajectory.frames = 30;
-    o.seed = 3;
-    aie::sim::simulate_sequence(o);
-    return fs::path(o.out_dir);
-  }();
+  static const fs::path seq = aie::test::simulated(work() / "seq", "normal", 30, 3);
   return seq;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p.string());
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-struct Result {
-  int code = -1;  // exit status; -1 when killed
-  std::string out, err;
-};
-
 // `aie ARGS...` with AIE_PLUGIN_PATH as given and its own scan cache.
-Result run_aie(std::vector<std::string> args, const std::string& plugin_path = "") {
+aie::test::ProcessResult run_aie(std::vector<std::string> args, const std::string& plugin_path = "") {
   static int n = 0;
   const std::string base = (work() / ("call" + std::to_string(++n))).string();
   args.insert(args.begin(), AIE_EXE);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int o = ::open((base + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int e = ::open((base + ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(o, 1);
-    ::dup2(e, 2);
-    ::setenv("AIE_PLUGIN_PATH", plugin_path.c_str(), 1);
-    ::setenv("AIE_PLUGIN_CACHE", (work() / "plugins.cache").c_str(), 1);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    std::_Exit(127);
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(base + ".out"), slurp(base + ".err")};
+  return aie::test::run_process(
+      args, base, {{"AIE_PLUGIN_PATH", plugin_path}, {"AIE_PLUGIN_CACHE", (work() / "plugins.cache").string()}});
 }
 
 std::string mission(const std::string& name, const std::string& plugin, const std::string& params,

@@ -2,7 +2,6 @@
 // fatal bad frame, a failed write, an output folder in use, a plugin that
 // always fails, no readable frame, no map. Each leaves the files it had, a
 // metrics.json that says how it ended, and an exit code a script can test.
-#include <fcntl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -13,7 +12,6 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,50 +22,28 @@
 
 #include "aie/eval/trajectory.hpp"
 #include "aie/pipeline/run.hpp"
-#include "aie/sim/simulate.hpp"
 #include "output_files.hpp"
+#include "run_support.hpp"
 
 namespace fs = boost::filesystem;
 using aie::pipeline::ExitStatus;
 using aie::pipeline::RunError;
 using aie::pipeline::RunOptions;
+using aie::test::slurp;
 using Json = nlohmann::json;
 
 namespace {
 
-struct WorkDir {
-  fs::path path = fs::temp_directory_path() / fs::unique_path("aie-run-reliability-%%%%-%%%%");
-  WorkDir() { fs::create_directories(path); }
-  ~WorkDir() {
-    boost::system::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
 fs::path work_dir() {
-  static const WorkDir dir;
+  static const aie::test::WorkDir dir("aie-run-reliability");
   return dir.path;
 }
 
 // A normal-water loop, rendered once: long enough that a signal sent after
 // its first frames arrives well before its end.
 const fs::path& long_sequence() {
-  static const fs::path seq = [] {
-    aie::sim::SimulateOptions o;
-    o.out_dir = (work_dir() / "long").string();
-    o.trajectory.frames = 240;
-    o.seed = 5;
-    aie::sim::simulate_sequence(o);
-    return fs::path(o.out_dir);
-  }();
+  static const fs::path seq = aie::test::simulated(work_dir() / "long", "normal", 240, 5);
   return seq;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p.string());
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 
 Json metrics_of(const fs::path& out) { return Json::parse(slurp(out / "metrics.json")); }
@@ -117,19 +93,7 @@ struct AieRun {
     std::vector<std::string> args = {AIE_EXE, "run", "--mission", "baseline", "--dataset", dataset.string(),
                                      "--out", out.string(), "--deterministic"};
     args.insert(args.end(), extra.begin(), extra.end());
-    const std::string out_file = out.string() + ".stdout";
-    pid = ::fork();
-    if (pid == 0) {
-      const int o = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int e = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(o, 1);
-      ::dup2(e, 2);
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      std::_Exit(127);
-    }
+    pid = aie::test::spawn(args, out.string() + ".stdout", err_file.string());
   }
   // The raw waitpid status.
   int wait() const {

@@ -104,7 +104,8 @@ void offer_best_match(const Features& kf, int i, const Features& fr, const std::
 
 // Drops matches whose orientation change disagrees with the dominant rotation, then gives the frame
 // the keyframe's map points for the rest; returns how many it gave.
-int assign_rotation_consistent(const KeyFrame& keyframe, Frame& frame, std::vector<int>& source) {
+int assign_rotation_consistent(const KeyFrame& keyframe, Frame& frame, std::vector<int>& source)
+    AIE_REQUIRES(map_data) {
   const Features& kf = *keyframe.features;
   const Features& fr = *frame.features;
   std::vector<float> diffs(fr.size(), -1.0f);
@@ -323,7 +324,6 @@ int search_by_projection(Frame& frame, const KeyFrame& keyframe, double radius_p
   std::unordered_set<const MapPoint*> already;
   for (const auto& mp : frame.map_points)
     if (mp) already.insert(mp.get());
-  const Features& kf = *keyframe.features;
   const Features& cur = *frame.features;
   const CameraGeometry& cam = *frame.camera;
   const ScalePyramid& pyr = *frame.pyramid;
@@ -354,18 +354,7 @@ int search_by_projection(Frame& frame, const KeyFrame& keyframe, double radius_p
     chosen[best_j] = static_cast<int>(i);
     chosen_distance[best_j] = best;
   }
-  std::vector<float> diffs(cur.size(), -1.0f);
-  for (size_t j = 0; j < cur.size(); ++j)
-    if (chosen[j] >= 0) diffs[j] = angle_difference(kf.keypoints[chosen[j]].angle, cur.keypoints[j].angle);
-  for (int j : rotation_consistency_outliers(diffs)) chosen[j] = -1;
-  int n = 0;
-  for (size_t j = 0; j < cur.size(); ++j) {
-    if (chosen[j] < 0) continue;
-    frame.map_points[j] = keyframe.map_points[chosen[j]];
-    frame.outlier[j] = false;
-    ++n;
-  }
-  return n;
+  return assign_rotation_consistent(keyframe, frame, chosen);
 }
 
 std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf2,

@@ -111,6 +111,16 @@ TEST(Mission, StructuralMistakesAreRefused) {
             std::string::npos);
 }
 
+TEST(Mission, ARelativeVocabularyIsTheMissionFoldersAsTheCameraIs) {
+  const auto m = parse_mission("camera: \"cam.yaml\"\nslam { vocabulary: \"voc/orb.aievoc\" }\n", "/missions/reef/m.pbtxt");
+  EXPECT_EQ(m.camera_path(), "/missions/reef/cam.yaml");
+  EXPECT_EQ(m.config.slam().vocabulary(), "/missions/reef/voc/orb.aievoc");
+  const auto absolute = parse_mission("slam { vocabulary: \"/data/orb.aievoc\" }\n", "/missions/reef/m.pbtxt");
+  EXPECT_EQ(absolute.config.slam().vocabulary(), "/data/orb.aievoc");
+  // Unset stays unset: the core's shipped vocabulary.
+  EXPECT_FALSE(parse_mission("slam { features: 1000 }\n", "/missions/reef/m.pbtxt").config.slam().has_vocabulary());
+}
+
 TEST(Mission, MissingFileIsReportedWithItsPath) {
   try {
     load_mission("/nonexistent/mission.pbtxt");

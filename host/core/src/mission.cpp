@@ -132,6 +132,10 @@ Mission parse_mission(const std::string& text, const std::string& path) {
     throw MissionError(e.empty() ? path + ": cannot parse mission" : e);
   }
   collect_locations(m.config, &tree, "", m.locations);
+  // A relative vocabulary is the mission file's, as camera and plugin_dirs are,
+  // so a mission folder can be moved whole.
+  if (m.config.has_slam() && m.config.slam().has_vocabulary())
+    m.config.mutable_slam()->set_vocabulary(resolve(m.dir, m.config.slam().vocabulary()));
   return m;
 }
 

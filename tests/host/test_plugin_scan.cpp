@@ -110,3 +110,23 @@ TEST(PluginScan, ARefusalIsCachedWithItsReason) {
   EXPECT_EQ(again.rejections()[0].reason, first.rejections()[0].reason);
   EXPECT_NE(read_text(cache).find("refused\t"), std::string::npos);
 }
+
+// A scanner that cannot start (exit 127 while its own libraries are being
+// rebuilt, here /bin/false) says nothing about the plugins: they are refused
+// for this command only, and the next command with a working scanner lists
+// them, instead of a cached refusal that outlives the cause.
+TEST(PluginScan, AScannerThatCannotStartIsNotCachedAsTheFilesFault) {
+  TempDir t;
+  const std::string cache = t.file("plugins.cache");
+  ::setenv("AIE_PLUGIN_SCANNER", "/bin/false", 1);
+  const auto broken = discover_bad(cache);
+  ::unsetenv("AIE_PLUGIN_SCANNER");
+  ASSERT_EQ(broken.rejections().size(), 5u);  // every file, none blamed on its own
+  for (const auto& r : broken.rejections())
+    EXPECT_NE(r.reason.find("the plugin scanner /bin/false ended before it loaded the file"), std::string::npos) << r.reason;
+  EXPECT_EQ(read_text(cache).find("refused\t"), std::string::npos) << read_text(cache);
+  const auto fixed = discover_bad(cache);
+  EXPECT_EQ(fixed.available_names(), "bad_abort, bad_exit, bad_segfault, bad_sleep");
+  ASSERT_EQ(fixed.rejections().size(), 1u);
+  EXPECT_NE(fixed.rejections()[0].path.find("bad_init_throws.so"), std::string::npos);
+}

@@ -85,9 +85,18 @@ struct ScanResult {
   bool ok = false;
   aie::v1::PluginDescriptor descriptor;
   std::string reason;
+  // False when the verdict is not the file's alone (the scanner could not
+  // start, a timeout on a loaded machine): it is not cached, the next command
+  // scans the file again.
+  bool cacheable = true;
 };
 
-// The scanner's message ("ok\n<hex>" or "refused\n<reason>"); false when it is not one.
+// The scanner's first line, written before it loads the file: without it a
+// scanning process that ended never got to the plugin.
+constexpr const char* kScanStarted = "started\n";
+
+// The scanner's message after its started line ("ok\n<hex>" or
+// "refused\n<reason>"), or a cache line's; false when it is not one.
 bool parse_scan_message(const std::string& msg, ScanResult& r) {
   const size_t nl = msg.find('\n');
   if (nl == std::string::npos) return false;
@@ -111,6 +120,7 @@ ScanResult scan_in_subprocess(const std::string& path, double timeout_s) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) {
     r.reason = path + ": cannot scan: pipe: " + std::strerror(errno);
+    r.cacheable = false;
     return r;
   }
   const std::string scanner = plugin_host_executable();
@@ -120,6 +130,7 @@ ScanResult scan_in_subprocess(const std::string& path, double timeout_s) {
     ::close(fds[0]);
     ::close(fds[1]);
     r.reason = path + ": cannot scan: fork: " + std::strerror(errno);
+    r.cacheable = false;
     return r;
   }
   if (pid == 0) {
@@ -163,11 +174,22 @@ ScanResult scan_in_subprocess(const std::string& path, double timeout_s) {
     std::ostringstream o;
     o << path << ": loading it took longer than " << timeout_s << " s (its initialiser hangs?); refused";
     r.reason = o.str();
+    r.cacheable = false;  // a slow machine, perhaps: try again next time
     return r;
   }
-  if (parse_scan_message(msg, r)) return r;
+  const bool started = msg.rfind(kScanStarted, 0) == 0;
+  if (started) msg.erase(0, std::strlen(kScanStarted));
+  if (started && parse_scan_message(msg, r)) return r;
   r.ok = false;
-  if (WIFSIGNALED(status)) {
+  if (!started) {
+    // The scanner itself failed (e.g. exit 127: its own libraries missing
+    // while they are rebuilt); nothing is known about the plugin yet.
+    r.reason = path + ": not scanned: the plugin scanner " + (scanner.empty() ? std::string("child") : scanner) +
+               " ended before it loaded the file (" +
+               (WIFSIGNALED(status) ? signal_name(WTERMSIG(status)) : "exit status " + std::to_string(WEXITSTATUS(status))) +
+               ")";
+    r.cacheable = false;
+  } else if (WIFSIGNALED(status)) {
     r.reason = path + ": loading it killed the scanning process with " + signal_name(WTERMSIG(status)) +
                (WTERMSIG(status) == SIGABRT ? " (an exception or abort in its initialiser?)" : "");
   } else if (WIFEXITED(status)) {
@@ -239,6 +261,14 @@ std::string plugin_host_executable() {
 }
 
 int scan_plugin_to_fd(int fd, const std::string& path) {
+  // Said before loading, so the host can tell a plugin that ends the process
+  // from a scanner that never ran.
+  for (size_t done = 0, size = std::strlen(kScanStarted); done < size;) {
+    const ssize_t n = ::write(fd, kScanStarted + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return 1;
+    done += static_cast<size_t>(n);
+  }
   std::string msg;
   try {
     const auto lib = PluginLibrary::load(path);
@@ -336,7 +366,7 @@ void PluginRegistry::add_file(const std::string& path) {
   }
   if (!cached) {
     scan = scan_in_subprocess(canon, scan_options_.timeout_s);
-    if (!cache_file_.empty() && !stamp.empty()) {
+    if (!cache_file_.empty() && !stamp.empty() && scan.cacheable) {
       cache_[canon] = canon + "\t" + stamp + "\t" +
                       (scan.ok ? "ok\t" + to_hex(scan.descriptor.SerializeAsString()) : "refused\t" + one_line(scan.reason));
       cache_dirty_ = true;

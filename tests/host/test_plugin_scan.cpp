@@ -97,7 +97,7 @@ TEST(PluginScan, TheCacheIsUsedRefreshedWhenAFileChangesAndRebuiltWhenCorrupt) {
   // A corrupt cache is dropped and written anew.
   std::ofstream(cache, std::ios::trunc) << "garbage\n\x01\x02 not a cache\n";
   EXPECT_EQ(PluginRegistry::discover(o, s).entry("test_invert")->descriptor.description(), description);
-  EXPECT_EQ(read_text(cache).rfind("aie-plugin-cache 1", 0), 0u);
+  EXPECT_EQ(read_text(cache).rfind("aie-plugin-cache 2", 0), 0u);
   EXPECT_NE(read_text(cache).find("test_invert.so\t"), std::string::npos);
 }
 

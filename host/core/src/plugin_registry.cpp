@@ -209,8 +209,9 @@ std::string file_stamp(const std::string& path) {
          std::to_string(static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec);
 }
 
-// The first line of a cache file; another host ABI rebuilds the cache.
-std::string cache_header() { return "aie-plugin-cache 1 abi " + std::to_string(AIE_ABI_VERSION); }
+// The first line of a cache file; another host ABI or cache format (2: the
+// scanner's started line) rebuilds the cache.
+std::string cache_header() { return "aie-plugin-cache 2 abi " + std::to_string(AIE_ABI_VERSION); }
 
 // Cache lines: path TAB size TAB mtime TAB (ok TAB hex | refused TAB reason).
 bool parse_cache_line(const std::string& line, std::string& path, std::string& stamp, ScanResult& r) {

@@ -1,5 +1,6 @@
 # host/: everything around the plugins and the SLAM core.
 #   json/     the header-only JSON writer shared by every room
+#   proto/    the host's own messages: the mission file's schema
 #   slam_settings/ a mission's slam { } onto the SLAM core's Config
 #   core/     plugin discovery and loading, mission files, the enhancement chain
 #   isolation/ the plugin scanner subprocess and the enhancement chain in a child process
@@ -21,7 +22,7 @@ function(aie_not_built target reason)
   set_property(GLOBAL PROPERTY AIE_NOT_BUILT_${target} "${reason}")
 endfunction()
 
-foreach(d json metrics slam_settings core isolation dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
+foreach(d json proto metrics slam_settings core isolation dataset sim eval classify enhance_tables pipeline experiment benchmark cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
     add_subdirectory(${d})
   endif()

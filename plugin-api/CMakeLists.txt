@@ -2,7 +2,7 @@
 # that the host and every plugin link: compiled into both, Protobuf aborts
 # with "File already exists in database"), and the header-only C++ SDK.
 
-set(AIE_PROTOS params plugin frame plan mission)
+set(AIE_PROTOS params plugin frame plan)
 set(AIE_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/proto)
 file(MAKE_DIRECTORY ${AIE_PROTO_OUT})
 set(AIE_PROTO_SRCS)

@@ -8,7 +8,7 @@ add_library(aie_host_core STATIC
   src/enhancement_chain.cpp)
 target_include_directories(aie_host_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(aie_host_core
-  PUBLIC AIE::plugin_sdk aie_proto aie_json Boost::filesystem ${OpenCV_LIBS} Threads::Threads
+  PUBLIC AIE::plugin_sdk aie_proto aie_host_proto aie_json Boost::filesystem ${OpenCV_LIBS} Threads::Threads
   PRIVATE aie_metrics aie_camera aie_slam_settings ${CMAKE_DL_LIBS})
 target_compile_definitions(aie_host_core PRIVATE
   AIE_SOURCE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"

@@ -5,4 +5,4 @@
 add_library(aie_slam_settings STATIC src/slam_settings.cpp)
 target_include_directories(aie_slam_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   $<TARGET_PROPERTY:aie_slam,INTERFACE_INCLUDE_DIRECTORIES>)
-target_link_libraries(aie_slam_settings PUBLIC aie_proto PRIVATE aie_camera)
+target_link_libraries(aie_slam_settings PUBLIC aie_host_proto PRIVATE aie_camera)

@@ -197,7 +197,7 @@ TEST(SlamSettings, AVocabularyThatIsNotAFileIsRefusedAtItsLine) {
   EXPECT_EQ(c.vocabulary, "");
   EXPECT_EQ(refusal("  vocabulary: \"" + shipped_vocabulary() + "\"\n"), "");
   EXPECT_EQ(refusal("  features: 1500\n  vocabulary: \"no/such.aievoc\"\n"),
-            "m.pbtxt:4:3: slam.vocabulary: no such file: no/such.aievoc");
+            "m.pbtxt:4:3: slam.vocabulary: no such file: ./no/such.aievoc");  // from the mission's folder
   // A folder is no vocabulary either.
   EXPECT_EQ(refusal("  vocabulary: \"" + std::string(AIE_SOURCE_DIR) + "\"\n"),
             "m.pbtxt:3:3: slam.vocabulary: not a file: " + std::string(AIE_SOURCE_DIR));

@@ -7,4 +7,6 @@ target_link_libraries(aie_isolation PUBLIC aie_host_core PRIVATE ${CMAKE_DL_LIBS
 
 add_executable(aie-plugin-host src/plugin_host_main.cpp)
 target_link_libraries(aie-plugin-host PRIVATE aie_isolation aie_host_core)
+# Installed one level deeper than bin/, so its libraries are two levels up.
+set_target_properties(aie-plugin-host PROPERTIES INSTALL_RPATH "$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS aie-plugin-host RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/aie)

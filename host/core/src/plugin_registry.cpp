@@ -275,7 +275,10 @@ int scan_plugin_to_fd(int fd, const std::string& path) {
     const auto lib = PluginLibrary::load(path);
     msg = "ok\n" + to_hex(lib->descriptor().SerializeAsString());
   } catch (const std::exception& e) {
-    msg = std::string("refused\n") + e.what();
+    // The loader's own errors name the file; an exception thrown out of the
+    // plugin's initialiser through dlopen (as it is under ASan) does not.
+    const std::string what = e.what();
+    msg = "refused\n" + (what.find(path) != std::string::npos ? what : path + ": loading it threw: " + what);
   } catch (...) {
     msg = "refused\n" + path + ": loading it threw something that is not a std::exception";
   }

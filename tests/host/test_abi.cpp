@@ -13,19 +13,12 @@
 
 using namespace aie::host;
 using aie::test::fixture;
+using aie::test::load_error;
 
 namespace {
 
 std::string abi_fixture(const std::string& name) { return fixture("abi/" + name + ".so"); }
 
-std::string load_error(const std::string& path) {
-  try {
-    PluginLibrary::load(path);
-  } catch (const PluginError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 cv::Mat gradient() {
   cv::Mat img(40, 60, CV_8UC3);

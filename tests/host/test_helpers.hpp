@@ -5,9 +5,21 @@
 
 #include <boost/filesystem.hpp>
 
+#include "aie/host/plugin_library.hpp"
+
 namespace aie::test {
 
 inline std::string fixture(const std::string& name) { return std::string(AIE_FIXTURE_DIR) + "/" + name; }
+
+// What the host's loader says when it refuses `path`; "" when it loads.
+inline std::string load_error(const std::string& path) {
+  try {
+    aie::host::PluginLibrary::load(path);
+  } catch (const aie::host::PluginError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 // A fresh empty directory under the system temp dir, removed at scope exit.
 struct TempDir {

@@ -13,19 +13,12 @@
 
 using namespace aie::host;
 using aie::test::fixture;
+using aie::test::load_error;
 using aie::test::TempDir;
 namespace fs = boost::filesystem;
 
 namespace {
 
-std::string load_error(const std::string& path) {
-  try {
-    PluginLibrary::load(path);
-  } catch (const PluginError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 aie::v1::ParamSet params(std::initializer_list<std::pair<const char*, double>> kv) {
   aie::v1::ParamSet ps;

@@ -14,6 +14,7 @@ if(TARGET aie_camera)
     src/data/keyframe.cpp
     src/data/map.cpp
     src/data/keyframe_database.cpp
+    src/data/atlas_transfer.cpp
     src/feature/orb_extractor.cpp
     src/feature/orb_matcher.cpp
     src/geometry/two_view.cpp
@@ -36,4 +37,9 @@ if(TARGET aie_camera)
   target_compile_definitions(aie_slam PRIVATE
     AIE_SLAM_VOCABULARY_BUILD="${AIE_PLACE_VOCABULARY}"
     AIE_SLAM_VOCABULARY_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/aie/vocabulary/orb_k10_L5.aievoc")
+endif()
+
+# aie_slam_io: map files (io/README.md), with Protobuf, outside the core.
+if(TARGET aie_slam AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
+  add_subdirectory(io)
 endif()

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "aie/slam/data/atlas_transfer.hpp"
 #include "aie/slam/data/keyframe_database.hpp"
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_extractor.hpp"
@@ -139,6 +140,7 @@ struct System::Impl {
   uint64_t next_frame_id = 0;
   double last_timestamp = -1e300;
   std::atomic<int> final_ba_skipped_maps{0};  // written by shutdown(), read by stats() from any thread
+  int keyframes_loaded = 0;                    // adopt_atlas()
   bool shut_down = false;
 };
 
@@ -202,7 +204,8 @@ void System::shutdown() {
   impl_->shut_down = true;
   // One BA over each whole map: local BA never moves the first lap again once
   // the second re-observes it; trajectory() follows through the keyframes.
-  if (impl_->config.final_ba_iterations > 0) {
+  // Localisation only: the loaded map stays as it was.
+  if (impl_->config.final_ba_iterations > 0 && !impl_->config.localisation_only) {
     ScopedStep step(impl_->times, "final_ba");
     for (const auto& map : impl_->atlas.maps()) {
       BundleAdjuster ba;
@@ -269,9 +272,30 @@ Stats System::stats() const {
   st.final_ba_skipped_maps = impl_->final_ba_skipped_maps;
   st.step_times_ms = impl_->times.totals();
   st.keyframes_indexed = impl_->database ? static_cast<int>(impl_->database->size()) : 0;
+  st.keyframes_loaded = impl_->keyframes_loaded;
   if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())
     st.mapping_wait_s = it->second.first / 1000.0;
   return st;
+}
+
+AtlasSnapshot System::export_atlas() const {
+  AtlasSnapshot a = snapshot_atlas(impl_->atlas);
+  a.camera = impl_->camera->camera;
+  const Config& c = impl_->config;
+  a.features = {c.features, c.levels, c.scale_factor, c.ini_fast, c.min_fast};
+  a.vocabulary_hash = impl_->vocabulary ? impl_->vocabulary->hash() : 0;
+  a.vocabulary_words = impl_->vocabulary ? impl_->vocabulary->word_count() : 0;
+  return a;
+}
+
+void System::adopt_atlas(const AtlasSnapshot& atlas) {
+  Impl& s = *impl_;
+  if (s.next_frame_id > 0 || s.shut_down) throw std::logic_error("System::adopt_atlas after the first frame");
+  if (std::string why = validate(atlas); !why.empty()) throw AtlasMismatch(why);
+  if (std::string why = incompatibility(atlas, s.camera->camera, s.config, s.vocabulary.get()); !why.empty())
+    throw AtlasMismatch(why);
+  s.keyframes_loaded = restore_atlas(atlas, s.atlas, s.camera, s.pyramid, s.vocabulary.get(), s.database.get());
+  s.tracking.start_lost_in_loaded_atlas();
 }
 
 }  // namespace aie::slam

@@ -112,6 +112,10 @@ int KeyFrame::point_index(const MapPoint* point) const {
 MapPoint::MapPoint(uint64_t id_in, uint64_t map_id_in, const Eigen::Vector3d& pos, KeyFrame* reference)
     : id(id_in), map_id(map_id_in), first_keyframe_id(reference ? reference->id : 0), position(pos), reference_keyframe(reference) {}
 
+MapPoint::MapPoint(uint64_t id_in, uint64_t map_id_in, const Eigen::Vector3d& pos, KeyFrame* reference,
+                   uint64_t first_keyframe_id_in)
+    : id(id_in), map_id(map_id_in), first_keyframe_id(first_keyframe_id_in), position(pos), reference_keyframe(reference) {}
+
 void MapPoint::add_observation(KeyFrame* keyframe, int index) { observations[keyframe->id] = {keyframe, index}; }
 
 void MapPoint::update_normal_and_depth() {

@@ -1,5 +1,7 @@
 #include "aie/slam/data/map.hpp"
 
+#include <algorithm>
+
 namespace aie::slam {
 
 MapDataRole map_data;
@@ -130,6 +132,17 @@ void Atlas::set_active(const std::shared_ptr<Map>& map) {
 std::vector<std::shared_ptr<Map>> Atlas::maps() const {
   MutexLock lock(mutex_);
   return maps_;
+}
+
+void Atlas::adopt(std::vector<std::shared_ptr<Map>> maps, std::shared_ptr<Map> active, uint64_t next_keyframe_id,
+                  uint64_t next_point_id) {
+  MutexLock lock(mutex_);
+  next_map_id_ = 0;
+  for (const auto& m : maps) next_map_id_ = std::max(next_map_id_, m->id + 1);
+  maps_ = std::move(maps);
+  active_ = std::move(active);
+  next_keyframe_id_ = next_keyframe_id;
+  next_point_id_ = next_point_id;
 }
 
 size_t Atlas::map_count() const {

@@ -58,6 +58,11 @@ TrackResult Tracking::track(Frame frame) {
   TrackResult result;
   result.features = static_cast<int>(frame.size());
   const TrackingState before = state_;
+  if (loaded_start_pending_) {
+    loaded_start_pending_ = false;
+    lost_frame_id_ = frame.id;
+    lost_timestamp_ = last_timestamp_ = frame.timestamp;
+  }
 
   if (state_ != TrackingState::Ok) {
     // While lost, and until a new map has started, relocalisation comes first.
@@ -68,7 +73,7 @@ TrackResult Tracking::track(Frame frame) {
       add_record(frame, false);
       // Only frames that could be tried use up the window: a blackout does not.
       if (static_cast<int>(frame.size()) >= Relocalizer::kMinFeatures) lost_tried_s_ += frame.timestamp - last_timestamp_;
-      if (lost_tried_s_ >= config_.relocalisation_window_s) start_new_map();
+      if (lost_tried_s_ >= config_.relocalisation_window_s && !config_.localisation_only) start_new_map();
     } else {
       result = initialize(frame);
     }
@@ -106,7 +111,7 @@ TrackResult Tracking::track(Frame frame) {
       result.inliers = inliers;
       // No keyframe for a while after a relocalisation into a grown map (ORB-SLAM's rule).
       KeyframeDecision decision;
-      if (!(recently_relocalized(frame) && atlas_.active_map()->keyframes().size() >
+      if (!config_.localisation_only && !(recently_relocalized(frame) && atlas_.active_map()->keyframes().size() >
                                                static_cast<size_t>(keyframe_policy_.max_frames_between_keyframes())))
         decision = decide_keyframe(frame, inliers);
       if (decision.interrupt_local_ba) local_mapping_.interrupt_ba();
@@ -153,6 +158,15 @@ void Tracking::lost(const Frame& frame) {
     return;
   }
   state_ = TrackingState::Lost;
+}
+
+void Tracking::start_lost_in_loaded_atlas() {
+  state_ = TrackingState::Lost;
+  lost_once_ = true;
+  lost_tried_s_ = 0;
+  lost_map_id_ = atlas_.active_map()->id;
+  has_velocity_ = false;
+  loaded_start_pending_ = true;
 }
 
 bool Tracking::relocalize(Frame& frame, TrackResult& result) {

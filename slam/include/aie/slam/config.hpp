@@ -84,6 +84,11 @@ struct Config {
   // orb_k10_L5.aievoc of the build tree or the install, and no relocalisation
   // (with a warning) where neither is found. A file named here must load.
   std::string vocabulary;
+  // Localisation only (ORB-SLAM3's mode, for a loaded atlas: System::adopt_atlas):
+  // no keyframe is made, so local mapping has nothing to do, a lost camera
+  // relocalises for as long as it takes instead of starting a new map, and
+  // the final BA is skipped; the atlas stays as it was loaded.
+  bool localisation_only = false;
   // Local mapping
   bool threaded = true;       // local mapping in its own thread
   bool deterministic = false; // forces synchronous local mapping and a fixed seed

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/slam/atlas_snapshot.hpp"
 #include "aie/slam/config.hpp"
 #include "aie/slam/types.hpp"
 
@@ -60,6 +61,7 @@ struct Stats {
   std::vector<Relocalisation> relocalisations;  // every return from a loss, in order
   int relocalisation_attempts = 0;  // frames that queried the keyframe database
   int keyframes_indexed = 0;        // keyframes in the keyframe database (every map)
+  int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
 };
 
 // What the caller knows of a frame that the pixels do not say.
@@ -93,6 +95,19 @@ class System {
   std::vector<StampedPose> keyframe_trajectory() const;
   std::vector<Eigen::Vector3d> map_points() const;
   Stats stats() const;
+
+  // The live keyframes and points of every map, with the camera, the
+  // feature settings and the vocabulary's identity (slam/io writes it to a
+  // map file). Best after shutdown(), when local mapping is done with them.
+  AtlasSnapshot export_atlas() const;
+  // Starts this system in a saved atlas, before its first frame: the maps
+  // replace the empty one, their keyframes are indexed for relocalisation
+  // (words recomputed), and tracking starts lost, relocalising each frame
+  // against them (Config::relocalisation_window_s, then a new map as after
+  // any loss; never with Config::localisation_only). Throws AtlasMismatch for
+  // a snapshot of another camera, pyramid or vocabulary, or one that
+  // validate() refuses; std::logic_error after the first frame.
+  void adopt_atlas(const AtlasSnapshot& atlas);
 
  private:
   struct Impl;

@@ -72,6 +72,8 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
 class MapPoint {
  public:
   MapPoint(uint64_t id, uint64_t map_id, const Eigen::Vector3d& position, KeyFrame* reference);
+  // A point loaded from a map file, which keeps the keyframe it was first seen by.
+  MapPoint(uint64_t id, uint64_t map_id, const Eigen::Vector3d& position, KeyFrame* reference, uint64_t first_keyframe_id);
 
   const uint64_t id;
   const uint64_t map_id;

@@ -73,6 +73,12 @@ class Atlas {
   // each deterministic.
   uint64_t next_keyframe_id() { return next_keyframe_id_++; }
   uint64_t next_point_id() { return next_point_id_++; }
+  uint64_t peek_next_keyframe_id() const { return next_keyframe_id_.load(); }
+  uint64_t peek_next_point_id() const { return next_point_id_.load(); }
+  // Replaces every map by loaded ones (a saved atlas, before the first
+  // frame); new ids continue after the loaded ones.
+  void adopt(std::vector<std::shared_ptr<Map>> maps, std::shared_ptr<Map> active, uint64_t next_keyframe_id,
+             uint64_t next_point_id) AIE_EXCLUDES(mutex_);
 
  private:
   mutable Mutex mutex_;

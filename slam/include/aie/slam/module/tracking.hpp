@@ -39,6 +39,10 @@ class Tracking {
   // The initialiser's frames get more features (Config::init_feature_factor);
   // a lost frame, which relocalisation matches to keyframes, does not.
   bool wants_init_features() const { return state_ == TrackingState::NotInitialized; }
+  // The atlas was just loaded (System::adopt_atlas): the first frames are
+  // lost ones, relocalised against it for Config::relocalisation_window_s
+  // before a new map may start (never with Config::localisation_only).
+  void start_lost_in_loaded_atlas();
 
   using FrameRecord = TrajectoryRecorder::FrameRecord;
   // Copies (the records point into the maps; callers lock those).
@@ -100,6 +104,7 @@ class Tracking {
   uint64_t lost_map_id_ = 0;
   bool relocalized_once_ = false;
   uint64_t last_relocalized_frame_id_ = 0;
+  bool loaded_start_pending_ = false;  // start_lost_in_loaded_atlas(): the first frame starts the loss
 };
 
 }  // namespace aie::slam

@@ -26,6 +26,10 @@ if(TARGET aie_camera)
     src/module/tracking.cpp
     src/module/local_mapping.cpp
     src/module/relocalizer.cpp
+    src/geometry/sim3_solver.cpp
+    src/feature/sim3_search.cpp
+    src/optimize/sim3_refinement.cpp
+    src/optimize/pose_graph.cpp
     src/log.cpp
     src/system.cpp)
   target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -10,7 +10,7 @@ target_link_libraries(aie_slam_testing PUBLIC aie_slam aie_camera opencv_core op
 aie_add_test(test_slam_unit
   SOURCES test_orb.cpp test_two_view.cpp test_optimize.cpp test_map.cpp
           test_keyframe_policy.cpp test_pre_init_poser.cpp test_trajectory_recorder.cpp test_log.cpp
-          test_keyframe_database.cpp
+          test_keyframe_database.cpp test_sim3.cpp
   LIBS aie_slam aie_slam_testing)
 target_compile_definitions(test_slam_unit PRIVATE AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")
 

@@ -18,7 +18,7 @@ const char* kExitCodes =
     "  0    complete and initialised\n"
     "  1    an unforeseen error (an exception in the SLAM)\n"
     "  2    usage: a bad command line\n"
-    "  3    bad input: mission, camera or dataset refused before the first frame, a bad frame under\n"
+    "  3    bad input: mission, camera, dataset or --load-map file refused before the first frame, a bad frame under\n"
     "       --fail-on-bad-frame, or no frame could be read\n"
     "  4    never initialised: every frame went through, no map was made\n"
     "  5    plugin failure: a plugin failed under --strict, or every enhancement failed\n"
@@ -33,9 +33,16 @@ void print_summary(const aie::pipeline::RunSummary& s, const std::string& out_di
             << (s.frames_total ? 100.0 * s.frames_tracked / s.frames_total : 0.0) << "%)";
   if (s.frames_skipped) std::cout << ", skipped " << s.frames_skipped;
   std::cout << "\n";
+  if (s.keyframes_loaded > 0) {
+    std::cout << "loaded " << s.keyframes_loaded << " keyframes; ";
+    if (s.localised_after_s >= 0)
+      std::cout << "relocalised in them after " << s.localised_after_s << " s of data\n";
+    else
+      std::cout << "never relocalised in them\n";
+  }
   if (s.init_time_s >= 0)
     std::cout << "initialised after " << s.init_time_s << " s of data; tracking " << s.tracking_duration_s << " s\n";
-  else
+  else if (s.keyframes_loaded == 0)
     std::cout << "never initialised: see init_failures in " << out_dir << "/metrics.json\n";
   std::cout << "keyframes " << s.keyframes << ", map points " << s.map_points << ", maps " << s.maps << "\n";
   std::cout << std::setprecision(1) << "fps " << s.fps << ", peak RSS " << s.peak_rss_mb << " MiB\n";
@@ -91,11 +98,20 @@ int run_run(int argc, char** argv) {
       "checkpoint-every", po::value<double>()->default_value(1.0, "1"),
       "seconds between rewrites of trajectory.txt and keyframes.txt during the run (0: every frame)")(
       "force", "write into an --out that another run is writing into (refused by default)")(
+      "save-map", po::value<std::string>(),
+      "write the whole atlas to FILE after the run (also a stopped one): keyframes, points, graph, camera, "
+      "vocabulary hash")(
+      "load-map", po::value<std::string>(),
+      "start in FILE's atlas: the first frames relocalise against it (a map file of the same camera and "
+      "vocabulary; another is refused with exit 3)")(
+      "localize", "with --load-map: localisation only, no keyframe is made and the map stays as loaded")(
       "quiet,q", "no progress line, no summary");
   aie::cli::add_plugin_options(desc);
   po::variables_map vm;
   int rc = 0;
-  const std::string usage = "aie run --mission M --dataset D --out O [--camera FILE] [--deterministic]";
+  const std::string usage =
+      "aie run --mission M --dataset D --out O [--camera FILE] [--deterministic] [--save-map F] [--load-map F "
+      "[--localize]]";
   if (!aie::cli::parse_command_line(argc, argv, desc, nullptr, vm, usage, &rc)) {
     if (vm.count("help")) std::cout << kExitCodes;
     return rc;
@@ -126,6 +142,13 @@ int run_run(int argc, char** argv) {
   o.quiet = vm.count("quiet") > 0;
   o.progress = !o.quiet && aie::cli::stderr_is_terminal();
   o.force = vm.count("force") > 0;
+  if (vm.count("save-map")) o.save_map = vm["save-map"].as<std::string>();
+  if (vm.count("load-map")) o.load_map = vm["load-map"].as<std::string>();
+  o.localize = vm.count("localize") > 0;
+  if (o.localize && o.load_map.empty()) {
+    std::cerr << "aie run: --localize needs --load-map FILE\n";
+    return exit_code(ExitStatus::usage);
+  }
   o.checkpoint_interval_s = vm["checkpoint-every"].as<double>();
   if (!(o.checkpoint_interval_s >= 0)) {
     std::cerr << "aie run: --checkpoint-every wants seconds >= 0\n";

@@ -1,6 +1,7 @@
 # libFuzzer targets for the readers of what a user hands the tools: the
 # mission parser, the camera YAML reader, the dataset index readers (TUM
-# rgb.txt, EuRoC data.csv) and the trajectory reader of `aie eval`. Built only
+# rgb.txt, EuRoC data.csv), the trajectory reader of `aie eval` and the map
+# file reader of `aie run --load-map`. Built only
 # by a compiler with -fsanitize=fuzzer (clang); scripts/fuzz makes such a
 # build (build-fuzz/, the libraries instrumented with fuzzer-no-link, ASan and
 # UBSan) and runs each for a bounded time. Inputs that once failed live in
@@ -18,7 +19,8 @@ set(AIE_FUZZ_TARGETS
   "fuzz_mission|aie_host_core|config/missions/*.pbtxt,tests/missions/*.pbtxt"
   "fuzz_camera_yaml|aie_camera|tests/fixtures/camera/*.yaml,config/cameras/*.yaml"
   "fuzz_dataset_index|aie_dataset|tests/fixtures/datasets/*/rgb.txt,tests/fixtures/datasets/*/mav0/cam0/data.csv"
-  "fuzz_trajectory|aie_eval|tests/fixtures/trajectories/*")
+  "fuzz_trajectory|aie_eval|tests/fixtures/trajectories/*"
+  "fuzz_map_file|aie_slam_io|tests/fixtures/maps/*.aiemap")
 
 # Every target's harness, with a main of its own that feeds it the files
 # given on the command line: the regressions run as unit tests under gcc too.

@@ -25,6 +25,13 @@ if(TARGET aie_pipeline)
   add_dependencies(test_plugin_containment_e2e aie aie-plugin-host ${AIE_BAD_FIXTURES})
   set_tests_properties(${test_plugin_containment_e2e_TESTS} PROPERTIES TIMEOUT 300)
 
+  # Map files through `aie run`: --save-map, then --load-map --localize in other water; refusals.
+  aie_add_test(test_map_reuse_e2e SOURCES test_map_reuse_e2e.cpp
+    LIBS aie_sim aie_eval Boost::filesystem LABELS e2e)
+  target_compile_definitions(test_map_reuse_e2e PRIVATE AIE_EXE="$<TARGET_FILE:aie>")
+  add_dependencies(test_map_reuse_e2e aie)
+  set_tests_properties(${test_map_reuse_e2e_TESTS} PROPERTIES TIMEOUT 600)
+
   aie_add_test(test_run_e2e SOURCES test_run_e2e.cpp
     LIBS aie_pipeline aie_sim aie_eval aie_camera Boost::filesystem ${OpenCV_LIBS} LABELS e2e)
   add_dependencies(test_run_e2e fusion clahe_sub dcp_uti)

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -177,6 +178,55 @@ TEST(MapFile, AFrameLocalisesToTheSamePoseBeforeAndAfterSaving) {
   EXPECT_LT((run_pose->T_world_cam.translation() - after.T_world_cam.translation()).norm(), 0.01);
 }
 
+// The fuzz target's seed (tests/fixtures/maps/two_keyframes.aiemap): two
+// keyframes of five keypoints seeing three points, of a made-up vocabulary.
+AtlasSnapshot two_keyframes() {
+  AtlasSnapshot a;
+  a.camera = aie::camera::paper_camera(false);
+  a.features = {1000, 8, 1.2, 20, 7};
+  a.vocabulary_hash = 0x1234abcd5678ef01ull;
+  a.vocabulary_words = 100000;
+  MapSnapshot m;
+  m.id = 0;
+  m.origin_keyframe_id = 0;
+  for (int k = 0; k < 2; ++k) {
+    KeyFrameSnapshot f;
+    f.id = k;
+    f.frame_id = 10 * k;
+    f.timestamp = 0.5 * k;
+    f.T_cw.translation() = Eigen::Vector3d(-0.1 * k, 0, 0);
+    f.descriptors = cv::Mat(5, 32, CV_8U);
+    for (int i = 0; i < 5; ++i) {
+      f.keypoints.emplace_back(100.f + 40 * i + 7 * k, 120.f + 30 * i, 31.f * 1.2f, 10.f * i, 0.01f * i, i % 3);
+      for (int b = 0; b < 32; ++b) f.descriptors.at<uint8_t>(i, b) = static_cast<uint8_t>(i * 37 + b * 11 + k);
+      f.point_of_keypoint.push_back(i < 3 ? i : -1);
+    }
+    f.has_parent = k == 1;
+    f.parent_id = 0;
+    f.covisibility[1 - k] = 3;
+    m.keyframes.push_back(f);
+  }
+  for (int i = 0; i < 3; ++i) {
+    MapPointSnapshot p;
+    p.id = i;
+    p.first_keyframe_id = 1;
+    p.reference_keyframe_id = 1;
+    p.position = Eigen::Vector3d(0.1 * i, 0.05 * i, 1.0);
+    p.normal = Eigen::Vector3d(0, 0, 1);
+    p.min_distance = 0.3;
+    p.max_distance = 1.5;
+    p.descriptor = m.keyframes[1].descriptors.row(i).clone();
+    p.visible = 4;
+    p.found = 3;
+    p.observations = {{0, i}, {1, i}};
+    m.points.push_back(p);
+  }
+  a.maps.push_back(m);
+  a.next_keyframe_id = 2;
+  a.next_point_id = 3;
+  return a;
+}
+
 void expect_refused(System& slam, const std::string& path, const std::string& reason) {
   try {
     io::load_atlas(slam, path);
@@ -257,6 +307,22 @@ TEST(MapFile, SaveWritesThroughATemporaryAndRefusesAPathItCannotWrite) {
   } catch (const io::MapFileError& e) {
     EXPECT_EQ(std::string(e.what()).rfind(bad + ": cannot be written", 0), 0u) << e.what();
   }
+}
+
+// The seed is what encode_atlas makes of two_keyframes(): it follows the
+// format (AIE_WRITE_MAP_FIXTURE=1 rewrites it after a change of format),
+// decodes to the same atlas, and is refused by a run of another camera.
+TEST(MapFile, TheFuzzSeedIsTheEncodingOfASmallAtlas) {
+  const std::string path = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/maps/two_keyframes.aiemap";
+  const std::string bytes = io::encode_atlas(two_keyframes());
+  if (std::getenv("AIE_WRITE_MAP_FIXTURE")) write(path, bytes);
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream seed;
+  seed << f.rdbuf();
+  EXPECT_EQ(seed.str(), bytes) << path << " is not encode_atlas(two_keyframes()): AIE_WRITE_MAP_FIXTURE=1 rewrites it";
+  expect_same_graph(two_keyframes(), io::read_atlas(path));
+  System slam(test::test_camera(), config());
+  expect_refused(slam, path, "not for this run");
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <boost/filesystem.hpp>
 
 #include "aie/camera/orbslam_settings.hpp"
+#include "aie/slam/io/map_file.hpp"
 #include "aie/slam_settings/slam_settings.hpp"
 #include "run_parts.hpp"
 
@@ -76,6 +77,7 @@ aie::slam::Config slam_config(const aie::v1::SlamSettings& s, const RunOptions& 
                              std::to_string(c.ini_fast) + " once the mission (slam.*_fast_threshold) and " +
                              file_path + " (ORBextractor.*ThFAST) are combined");
   c.deterministic = c.deterministic || o.deterministic;
+  c.localisation_only = o.localize;
   c.threaded = c.threaded && o.threaded_mapping && !c.deterministic;
   return c;
 }
@@ -115,6 +117,8 @@ void open_outputs(OpenedRun& run, const RunOptions& o) {
 }  // namespace
 
 std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
+  if (o.localize && o.load_map.empty())
+    throw std::runtime_error("--localize needs --load-map: localisation only is against a loaded map");
   auto run = std::make_unique<OpenedRun>();
   run->mission = aie::host::load_mission(o.mission);
   // "Searched before the others" holds only for a folder that is there: a
@@ -169,6 +173,7 @@ std::unique_ptr<OpenedRun> open_run(const RunOptions& o) {
     for (const auto& note : orb_override_notes(mission_slam, settings.orb, run->camera_source))
       std::cerr << "aie run: " << note << '\n';
   run->slam = std::make_unique<aie::slam::System>(run->camera, run->slam_config);
+  if (!o.load_map.empty()) aie::slam::io::load_atlas(*run->slam, o.load_map);
 
   // Last, so that a refused input leaves the output folder as it was.
   run->outputs = output_selection(run->mission.config.outputs(), o);

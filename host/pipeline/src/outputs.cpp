@@ -10,6 +10,7 @@
 
 #include "aie/eval/trajectory.hpp"
 #include "aie/host/json.hpp"
+#include "aie/slam/io/map_file.hpp"
 #include "run_parts.hpp"
 
 namespace aie::pipeline {
@@ -141,9 +142,11 @@ void decide_status(const OpenedRun& run, const FrameLoopResult& loop, const std:
     sum.status = ExitStatus::plugin_failure;
     sum.error = "every enhancement failed (" + std::to_string(sum.enhancement_failures) + " of " +
                 std::to_string(loop.frames) + " frames went to the SLAM unenhanced)";
-  } else if (sum.init_time_s < 0) {
+  } else if (sum.init_time_s < 0 && sum.localised_after_s < 0) {
     sum.status = ExitStatus::never_initialised;
-    sum.error = "the SLAM never initialised (init_failures in metrics.json says why)";
+    sum.error = sum.keyframes_loaded > 0
+                    ? "the SLAM never relocalised in the loaded map nor initialised a new one"
+                    : "the SLAM never initialised (init_failures in metrics.json says why)";
   } else {
     sum.status = ExitStatus::ok;
     sum.error.clear();
@@ -165,6 +168,10 @@ void fill_summary(const aie::slam::Stats& stats, const aie::slam::Config& cfg, c
   sum.peak_rss_mb = peak_rss_mb();
   sum.waits_for_local_mapping = cfg.threaded && cfg.wait_for_local_mapping;
   sum.mapping_wait_s = stats.mapping_wait_s;
+  sum.keyframes_loaded = stats.keyframes_loaded;
+  // A run in a loaded map starts lost: its first relocalisation is its start.
+  if (stats.keyframes_loaded > 0 && !stats.relocalisations.empty() && !std::isnan(loop.first_timestamp))
+    sum.localised_after_s = stats.relocalisations.front().timestamp - loop.first_timestamp;
 }
 
 // metrics.json up to the ground truth's figures.
@@ -219,6 +226,13 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("relocalisation_events", returns)
       .add("relocalisation_attempts", stats.relocalisation_attempts)
       .add("keyframes_indexed", stats.keyframes_indexed);
+  // Map files (slam/io/README.md).
+  m.add("load_map", o.load_map).add("save_map", o.save_map).add("localisation_only", cfg.localisation_only);
+  m.add("keyframes_loaded", sum.keyframes_loaded);
+  if (sum.localised_after_s >= 0)
+    m.add("localised_after_s", sum.localised_after_s);
+  else
+    m.raw("localised_after_s", "null");
   JsonObject orb;
   orb.add("features", cfg.features)
       .add("levels", cfg.levels)
@@ -361,6 +375,11 @@ void write_outputs(OpenedRun& run, const FrameLoopResult& loop, const RunOptions
     attempt([&] {
       write_ply((run.out / "map.ply").string(), pts);
       sum.files_written.push_back("map.ply");
+    });
+  if (!o.save_map.empty() && slam_readable)
+    attempt([&] {
+      write_file_atomically(o.save_map, aie::slam::io::encode_atlas(run.slam->export_atlas()));
+      sum.files_written.push_back(o.save_map);
     });
   if (run.frames_csv)
     attempt([&] {

@@ -56,6 +56,13 @@ struct RunOptions {
   bool quiet = false;
   bool progress = false;            // a live progress line on stderr
   bool force = false;               // write into an --out that another run holds
+  // Map files (slam/io/README.md): the atlas is written to save_map after the
+  // run (also a stopped one), and the run starts in load_map's atlas,
+  // relocalising against it; localize: localisation only
+  // (slam::Config::localisation_only), needs load_map.
+  std::string save_map;
+  std::string load_map;
+  bool localize = false;
   // trajectory.txt and keyframes.txt are rewritten (atomically) at most this
   // often during the run, so that a run killed outright leaves its track so
   // far; 0: after every frame.
@@ -78,6 +85,8 @@ struct RunSummary {
   int frames_posed_after_init = 0;  // of frames_tracked: waited through by the initialiser, posed once a map existed
   double init_time_s = -1, tracking_duration_s = 0, fps = 0, peak_rss_mb = 0;
   int keyframes = 0, map_points = 0, maps = 0;
+  int keyframes_loaded = 0;           // from RunOptions::load_map
+  double localised_after_s = -1;      // with load_map: dataset time to the first relocalisation; -1: never
   int frames_in_largest_map = 0;  // of frames_tracked: posed in the map that holds the most frames
   // Threaded runs on recorded data: tracking waits for local mapping rather
   // than run ahead of it; the wall time it spent waiting.

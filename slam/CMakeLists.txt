@@ -30,6 +30,9 @@ if(TARGET aie_camera)
     src/feature/sim3_search.cpp
     src/optimize/sim3_refinement.cpp
     src/optimize/pose_graph.cpp
+    src/module/loop_detector.cpp
+    src/module/loop_correction.cpp
+    src/module/loop_closing.cpp
     src/log.cpp
     src/system.cpp)
   target_include_directories(aie_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

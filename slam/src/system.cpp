@@ -13,6 +13,7 @@
 #include "aie/slam/feature/orb_extractor.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/loop_closing.hpp"
 #include "aie/slam/module/relocalizer.hpp"
 #include "aie/slam/module/tracking.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
@@ -74,7 +75,7 @@ std::shared_ptr<const aie::place::Vocabulary> cached_vocabulary(const std::strin
 // from the build tree or the install; null when relocalisation is off or no
 // shipped file is found.
 std::shared_ptr<const aie::place::Vocabulary> load_vocabulary(const Config& c) {
-  if (c.relocalisation_window_s <= 0) return nullptr;
+  if (c.relocalisation_window_s <= 0 && !c.loop_closing) return nullptr;
   if (!c.vocabulary.empty()) {
     try {
       return cached_vocabulary(c.vocabulary);
@@ -121,8 +122,16 @@ struct System::Impl {
         relocalizer(vocabulary ? std::make_unique<Relocalizer>(*vocabulary, *database, config.relocalisation_min_inliers)
                                : nullptr),
         local_mapping(config, atlas, times, database.get(), vocabulary.get()),
-        tracking(config, atlas, local_mapping, cam.fps, times, relocalizer.get()) {
+        tracking(config, atlas, local_mapping, cam.fps, times, relocalizer.get()),
+        loop_closing(config.loop_closing && database
+                         ? std::make_unique<LoopClosing>(config, times, *database, local_mapping)
+                         : nullptr) {
+    if (loop_closing)
+      local_mapping.set_keyframe_listener([this](const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& kf) {
+        loop_closing->insert(map, kf);
+      });
     local_mapping.start_thread();
+    if (loop_closing) loop_closing->start_thread();
   }
   Config config;
   std::shared_ptr<const CameraGeometry> camera;
@@ -137,6 +146,8 @@ struct System::Impl {
   std::unique_ptr<Relocalizer> relocalizer;
   LocalMapping local_mapping;
   Tracking tracking;
+  // Fed by local mapping; stopped before it in ~Impl (declared after it).
+  std::unique_ptr<LoopClosing> loop_closing;
   uint64_t next_frame_id = 0;
   double last_timestamp = -1e300;
   std::atomic<int> final_ba_skipped_maps{0};  // written by shutdown(), read by stats() from any thread
@@ -194,13 +205,17 @@ TrackResult System::track(const cv::Mat& image, double timestamp, const FrameInf
     ScopedStep step(s.times, "track_total");
     return s.tracking.track(std::move(frame));
   }();
-  if (!s.config.threaded) s.local_mapping.process_pending();
+  if (!s.config.threaded) {
+    s.local_mapping.process_pending();
+    if (s.loop_closing) s.loop_closing->process_pending();
+  }
   return result;
 }
 
 void System::shutdown() {
   if (!impl_ || impl_->shut_down) return;
   impl_->local_mapping.stop();
+  if (impl_->loop_closing) impl_->loop_closing->stop();  // after local mapping, which feeds it
   impl_->shut_down = true;
   // One BA over each whole map: local BA never moves the first lap again once
   // the second re-observes it; trajectory() follows through the keyframes.
@@ -272,6 +287,12 @@ Stats System::stats() const {
   st.final_ba_skipped_maps = impl_->final_ba_skipped_maps;
   st.step_times_ms = impl_->times.totals();
   st.keyframes_indexed = impl_->database ? static_cast<int>(impl_->database->size()) : 0;
+  if (impl_->loop_closing) {
+    st.loops = impl_->loop_closing->loops();
+    st.loops_refused = impl_->loop_closing->refused();
+  }
+  for (const char* step : {"loop_detect", "loop_correct"})
+    if (auto it = st.step_times_ms.find(step); it != st.step_times_ms.end()) st.loop_closing_s += it->second.first / 1000.0;
   st.keyframes_loaded = impl_->keyframes_loaded;
   if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())
     st.mapping_wait_s = it->second.first / 1000.0;

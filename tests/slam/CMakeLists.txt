@@ -31,6 +31,12 @@ aie_add_test(test_relocalisation_e2e
   LIBS aie_slam aie_slam_testing
   LABELS e2e)
 
+# Loop closing on two laps of the room and in a corridor of look-alike places (~2 min).
+aie_add_test(test_loop_closing_e2e
+  SOURCES test_loop_closing_e2e.cpp
+  LIBS aie_slam aie_slam_testing
+  LABELS e2e)
+
 # bench_slam: the figures against the issue's targets (not a pass/fail test).
 add_executable(bench_slam bench_slam.cpp)
 target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera opencv_imgcodecs Boost::program_options Boost::filesystem)

@@ -125,6 +125,7 @@ int main(int argc, char** argv) {
   int init_factor = defaults.init_feature_factor;
   double init_parallax = defaults.init_min_parallax_deg;
   double reloc_window = defaults.relocalisation_window_s;
+  int loop_closing = defaults.loop_closing ? 1 : 0;
   std::string blackout, kidnap, log_level = "warn";
   std::string simulate_dir, condition = "normal", shape = "loop";
   int sim_frames = 600;
@@ -162,6 +163,7 @@ int main(int argc, char** argv) {
       "how near, in median scene depths")(
       "reloc-window", po::value(&reloc_window)->default_value(reloc_window),
       "seconds a lost frame tries relocalisation before a new map (0: no relocalisation)")(
+      "loop-closing", po::value(&loop_closing)->default_value(loop_closing), "1: close loops, 0: none")(
       "blackout", po::value(&blackout), "FROM:SECONDS: the frames of that span (s from the start) are black")(
       "kidnap", po::value(&kidnap), "AT:TO: after frame index AT the sequence goes on from frame index TO, timestamps continuing")(
       "log-level", po::value(&log_level)->default_value(log_level), "the SLAM log: trace, debug, info, warn, error, off")(
@@ -262,6 +264,7 @@ int main(int argc, char** argv) {
     }
     aie::slam::Config config;
     config.relocalisation_window_s = reloc_window;
+    config.loop_closing = loop_closing != 0;
     // --features given wins over the file's ORBextractor.nFeatures.
     config.features = vm["features"].defaulted() && settings.orb.features ? *settings.orb.features : features;
     config.levels = settings.orb.levels.value_or(config.levels);
@@ -347,6 +350,11 @@ int main(int argc, char** argv) {
       std::printf("relocalisation       at %.2f s into map %llu%s after %d frames (%.2f s) lost\n", e.timestamp,
                   static_cast<unsigned long long>(e.map_id), e.other_map ? " (another map)" : "", e.frames_lost,
                   e.seconds_lost);
+    std::printf("loops_closed         %zu (%.2f s in loop closing)\n", stats.loops.size(), stats.loop_closing_s);
+    for (const auto& l : stats.loops)
+      std::printf("loop                 at %.2f s keyframe %llu with %llu, %d inliers, %d matches, scale %.3f\n",
+                  l.timestamp, static_cast<unsigned long long>(l.keyframe_id),
+                  static_cast<unsigned long long>(l.loop_keyframe_id), l.inliers, l.matches, l.scale);
     if (first_good_after_blackout >= 0)
       std::printf("blackout_return_s    %s\n", back_after_blackout < 0 ? "never"
                   : std::to_string((back_after_blackout - first_good_after_blackout) * dt).c_str());

@@ -55,6 +55,20 @@ SyntheticRoom::SyntheticRoom(double sx, double sy, double sz, unsigned seed) {
   }
 }
 
+SyntheticRoom SyntheticRoom::repetitive_corridor(double length, double period, unsigned seed) {
+  std::mt19937 rng(seed);
+  SyntheticRoom room;
+  const int tiles = static_cast<int>(std::ceil(length / period));
+  auto add = [&](Eigen::Vector3d o, Eigen::Vector3d v, double v_size) {
+    cv::Mat tiled;
+    cv::repeat(make_texture(period, v_size, rng), 1, tiles, tiled);
+    room.planes_.push_back({o, Eigen::Vector3d::UnitX(), v, tiles * period, v_size, tiled});
+  };
+  add({0, 1.5, 0}, Eigen::Vector3d::UnitZ(), 2.5);    // the wall
+  add({0, -0.5, 0}, Eigen::Vector3d::UnitY(), 2.0);  // the floor
+  return room;
+}
+
 cv::Mat SyntheticRoom::render(const aie::camera::PinholeCamera& cam, const Eigen::Isometry3d& T_wc) const {
   cv::Mat image(cam.height, cam.width, CV_8U, cv::Scalar(0));
   const Eigen::Matrix3d R = T_wc.rotation();

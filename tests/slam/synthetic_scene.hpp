@@ -21,10 +21,15 @@ class SyntheticRoom {
  public:
   // A room of size x, y, z metres centred at the origin (floor at z = 0).
   SyntheticRoom(double size_x, double size_y, double size_z, unsigned seed);
+  // A corridor along x from 0 to `length`: a wall at y = 1.5 (z from 0 to
+  // 2.5) and a floor at z = 0 (y from -0.5 to 1.5), each textured with one
+  // tile repeated every `period` metres along x: look-alike places.
+  static SyntheticRoom repetitive_corridor(double length, double period, unsigned seed);
   // Renders the view of a camera with pose T_world_cam (x right, y down, z forward).
   cv::Mat render(const aie::camera::PinholeCamera& camera, const Eigen::Isometry3d& T_world_cam) const;
 
  private:
+  SyntheticRoom() = default;
   std::vector<TexturedPlane> planes_;
 };
 

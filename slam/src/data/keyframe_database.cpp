@@ -49,33 +49,51 @@ bool KeyFrameDatabase::contains(uint64_t keyframe_id) const {
   return entries_.count(keyframe_id) > 0;
 }
 
+std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::score_shared_words(
+    const aie::place::BowVector& bow, const std::function<bool(const Entry&)>& eligible, double min_score) const {
+  std::vector<Candidate> scored;
+  MutexLock lock(mutex_);
+  std::unordered_map<uint64_t, int> shared;
+  for (const auto& [word, weight] : bow) {
+    if (word >= inverted_.size()) continue;
+    for (uint64_t id : inverted_[word])
+      if (eligible(entries_.at(id))) ++shared[id];
+  }
+  // Shared words relative to both vectors' sizes (binary cosine): the
+  // initialiser's keyframes have five times the features, and by a raw
+  // count they would share the most words with any view.
+  std::vector<std::pair<uint64_t, double>> overlap;
+  overlap.reserve(shared.size());
+  double max_overlap = 0;
+  for (const auto& [id, n] : shared) {
+    const double o = n / std::sqrt(static_cast<double>(bow.size()) * entries_.at(id).words->bow.size());
+    overlap.emplace_back(id, o);
+    max_overlap = std::max(max_overlap, o);
+  }
+  for (const auto& [id, o] : overlap) {
+    if (o < 0.8 * max_overlap) continue;
+    const Entry& e = entries_.at(id);
+    const double score = aie::place::score(bow, e.words->bow);
+    if (score < min_score) continue;
+    scored.push_back({e.map, e.keyframe, e.words, score, 0});
+  }
+  return scored;
+}
+
 std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::relocalisation_candidates(
     const aie::place::BowVector& bow) const {
-  std::vector<Candidate> scored;
-  {
-    MutexLock lock(mutex_);
-    std::unordered_map<uint64_t, int> shared;
-    for (const auto& [word, weight] : bow) {
-      if (word >= inverted_.size()) continue;
-      for (uint64_t id : inverted_[word]) ++shared[id];
-    }
-    // Shared words relative to both vectors' sizes (binary cosine): the
-    // initialiser's keyframes have five times the features, and by a raw
-    // count they would share the most words with any view.
-    std::vector<std::pair<uint64_t, double>> overlap;
-    overlap.reserve(shared.size());
-    double max_overlap = 0;
-    for (const auto& [id, n] : shared) {
-      const double o = n / std::sqrt(static_cast<double>(bow.size()) * entries_.at(id).words->bow.size());
-      overlap.emplace_back(id, o);
-      max_overlap = std::max(max_overlap, o);
-    }
-    for (const auto& [id, o] : overlap) {
-      if (o < 0.8 * max_overlap) continue;
-      const Entry& e = entries_.at(id);
-      scored.push_back({e.map, e.keyframe, e.words, aie::place::score(bow, e.words->bow), 0});
-    }
-  }
+  return best_of_covisible_groups(score_shared_words(bow, [](const Entry&) { return true; }, 0.0));
+}
+
+std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::loop_candidates(
+    uint64_t map_id, const aie::place::BowVector& bow, const std::unordered_set<uint64_t>& excluded,
+    double min_score) const {
+  return best_of_covisible_groups(score_shared_words(
+      bow, [&](const Entry& e) { return e.map->id == map_id && !excluded.count(e.keyframe->id); }, min_score));
+}
+
+std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::best_of_covisible_groups(
+    std::vector<Candidate> scored) const {
   if (scored.empty()) return {};
   std::sort(scored.begin(), scored.end(), [](const Candidate& a, const Candidate& b) {
     return a.keyframe->id < b.keyframe->id;

@@ -38,6 +38,64 @@ int best_keypoint(const KeyFrame& kf, const MapPoint& point, const Eigen::Vector
 
 }  // namespace
 
+int search_by_bow(const KeyFrame& kf1, const aie::place::FeatureVector& direct1, const KeyFrame& kf2,
+                  const aie::place::FeatureVector& direct2, std::vector<std::shared_ptr<MapPoint>>& matches12,
+                  double ratio) {
+  matches12.assign(kf1.map_points.size(), nullptr);
+  if (!kf1.features || !kf2.features) return 0;
+  const Features& f1 = *kf1.features;
+  const Features& f2 = *kf2.features;
+  std::vector<int> source(f2.size(), -1), source_distance(f2.size(), std::numeric_limits<int>::max());
+  auto a = direct1.begin(), b = direct2.begin();
+  while (a != direct1.end() && b != direct2.end()) {
+    if (a->first != b->first) {
+      if (a->first < b->first)
+        ++a;
+      else
+        ++b;
+      continue;
+    }
+    for (unsigned int i1 : a->second) {
+      if (i1 >= kf1.map_points.size() || !kf1.map_points[i1] || kf1.map_points[i1]->bad) continue;
+      int best = std::numeric_limits<int>::max(), second = best, best_i2 = -1;
+      for (unsigned int i2 : b->second) {
+        if (i2 >= kf2.map_points.size() || !kf2.map_points[i2] || kf2.map_points[i2]->bad) continue;
+        const int d = descriptor_distance(f1.descriptors.row(static_cast<int>(i1)), f2.descriptors.row(static_cast<int>(i2)));
+        if (d < best) {
+          second = best;
+          best = d;
+          best_i2 = static_cast<int>(i2);
+        } else if (d < second) {
+          second = d;
+        }
+      }
+      if (best_i2 < 0 || best > kMatchThresholdLow || best >= ratio * second) continue;
+      if (best < source_distance[best_i2]) {
+        source[best_i2] = static_cast<int>(i1);
+        source_distance[best_i2] = best;
+      }
+    }
+    ++a;
+    ++b;
+  }
+  // The 30-bin rotation check, as every other matcher does.
+  std::vector<float> diffs(f2.size(), -1.0f);
+  for (size_t i2 = 0; i2 < f2.size(); ++i2)
+    if (source[i2] >= 0) {
+      float d = f1.keypoints[source[i2]].angle - f2.keypoints[i2].angle;
+      if (d < 0) d += 360.0f;
+      diffs[i2] = d;
+    }
+  for (int i2 : rotation_consistency_outliers(diffs)) source[i2] = -1;
+  int n = 0;
+  for (size_t i2 = 0; i2 < f2.size(); ++i2) {
+    if (source[i2] < 0) continue;
+    matches12[source[i2]] = kf2.map_points[i2];
+    ++n;
+  }
+  return n;
+}
+
 int search_by_sim3(const KeyFrame& kf1, const KeyFrame& kf2, std::vector<std::shared_ptr<MapPoint>>& matches12,
                    const Sim3& S12, double radius_px) {
   if (!kf1.features || !kf2.features) return 0;

@@ -92,8 +92,17 @@ void LocalMapping::wait_until_idle() {
 
 bool LocalMapping::pop(Job& job, bool wait) {
   MutexLock lock(queue_mutex_);
-  if (wait)
-    while (queue_.empty() && !stop_requested_) queue_cv_.wait(lock);
+  while (wait) {
+    if (pause_requested_) {
+      paused_ = true;
+      pause_cv_.notify_all();
+      queue_cv_.wait(lock);
+      continue;
+    }
+    paused_ = false;
+    if (!queue_.empty() || stop_requested_) break;
+    queue_cv_.wait(lock);
+  }
   if (queue_.empty()) return false;  // nothing queued (waiting: stop requested and everything done)
   job = queue_.front();
   queue_.pop_front();
@@ -133,6 +142,24 @@ void LocalMapping::run() {
     thread_running_ = false;
   }
   idle_cv_.notify_all();
+  pause_cv_.notify_all();
+}
+
+void LocalMapping::pause() {
+  if (!threaded_) return;
+  MutexLock lock(queue_mutex_);
+  pause_requested_ = true;
+  abort_ba_ = true;
+  queue_cv_.notify_all();
+  while (!paused_ && thread_running_) pause_cv_.wait(lock);
+}
+
+void LocalMapping::resume() {
+  {
+    MutexLock lock(queue_mutex_);
+    pause_requested_ = false;
+  }
+  queue_cv_.notify_all();
 }
 
 void LocalMapping::stop() {
@@ -179,6 +206,7 @@ void LocalMapping::process(const Job& job) {
     if (!kf.bad) cull_keyframes(map, kf);
   }
   ++processed_;
+  if (listener_) listener_(job.map, job.keyframe);
 }
 
 void LocalMapping::index_keyframe(const Job& job) {

@@ -84,6 +84,11 @@ struct Config {
   // orb_k10_L5.aievoc of the build tree or the install, and no relocalisation
   // (with a warning) where neither is found. A file named here must load.
   std::string vocabulary;
+  // Loop closing (docs/design/0018-loop-closing.md): each keyframe local
+  // mapping has processed is matched against the older keyframes of its map
+  // (the same vocabulary); a loop found is corrected by a Sim(3) and an
+  // essential-graph optimisation. false: no loop closing.
+  bool loop_closing = true;
   // Localisation only (ORB-SLAM3's mode, for a loaded atlas: System::adopt_atlas):
   // no keyframe is made, so local mapping has nothing to do, a lost camera
   // relocalises for as long as it takes instead of starting a new map, and

@@ -38,6 +38,18 @@ struct Relocalisation {
   bool other_map = false;   // not the map that was lost (an older one)
 };
 
+// One loop closed (Config::loop_closing).
+struct LoopClosure {
+  double timestamp = 0;        // of the keyframe that closed it
+  uint64_t keyframe_id = 0;    // that keyframe
+  uint64_t loop_keyframe_id = 0;  // the earlier keyframe it matched
+  uint64_t map_id = 0;
+  int inliers = 0;       // Sim(3) inliers after the refinement
+  int matches = 0;       // matches with the points around the loop keyframe
+  double scale = 1;      // the correction's scale (the drift in scale it removed)
+  int points_fused = 0;  // duplicated points merged
+};
+
 struct Stats {
   int frames = 0;
   int frames_tracked = 0;  // frames with state Ok
@@ -62,6 +74,9 @@ struct Stats {
   int relocalisation_attempts = 0;  // frames that queried the keyframe database
   int keyframes_indexed = 0;        // keyframes in the keyframe database (every map)
   int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
+  std::vector<LoopClosure> loops;   // every loop closed, in order
+  double loop_closing_s = 0;        // wall time in the loop-closing module (detection and correction)
+  int loops_refused = 0;            // loops whose geometry held but whose correction drift could not explain
 };
 
 // What the caller knows of a frame that the pixels do not say.

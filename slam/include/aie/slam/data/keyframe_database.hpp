@@ -9,8 +9,10 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "aie/place/vocabulary.hpp"
@@ -55,6 +57,15 @@ class KeyFrameDatabase {
   std::vector<Candidate> relocalisation_candidates(const aie::place::BowVector& bow) const
       AIE_EXCLUDES(mutex_, map_data);
 
+  // ORB-SLAM's loop query: the same scoring and grouping, over the keyframes
+  // of one map only, leaving out `excluded` (the query and its covisible
+  // neighbours) and every keyframe scoring below `min_score` (the least score
+  // of the query's covisible neighbours). Takes that map's mutex, so the
+  // caller must hold none.
+  std::vector<Candidate> loop_candidates(uint64_t map_id, const aie::place::BowVector& bow,
+                                         const std::unordered_set<uint64_t>& excluded, double min_score) const
+      AIE_EXCLUDES(mutex_, map_data);
+
  private:
   struct Entry {
     std::shared_ptr<Map> map;
@@ -62,6 +73,15 @@ class KeyFrameDatabase {
     std::shared_ptr<const ViewWords> words;
   };
   void erase_locked(uint64_t keyframe_id) AIE_REQUIRES(mutex_);
+  // The keyframes that `eligible` lets through and that share enough words
+  // with the view (80% of the best, relative to both sizes), scored.
+  std::vector<Candidate> score_shared_words(const aie::place::BowVector& bow,
+                                            const std::function<bool(const Entry&)>& eligible, double min_score) const
+      AIE_EXCLUDES(mutex_);
+  // Each candidate's score accumulated over its 10 best covisible neighbours
+  // among the scored; the best of every group within 75% of the best
+  // accumulated score, best first. Locks each candidate's map in turn.
+  std::vector<Candidate> best_of_covisible_groups(std::vector<Candidate> scored) const AIE_EXCLUDES(mutex_, map_data);
 
   mutable Mutex mutex_;
   std::vector<std::vector<uint64_t>> inverted_ AIE_GUARDED_BY(mutex_);  // word -> keyframe ids

@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/map_lock.hpp"
 #include "aie/slam/geometry/sim3.hpp"
 
@@ -14,6 +15,15 @@ namespace aie::slam {
 
 class KeyFrame;
 class MapPoint;
+
+// Bag-of-words matching of two keyframes' points (ORB-SLAM's SearchByBoW
+// between keyframes): under the same vocabulary node of their direct
+// indexes, each of kf1's points to the nearest of kf2's, Hamming <=
+// kMatchThresholdLow, ratio test, one kf1 point per kf2 point, then the
+// rotation check. Fills matches12 (sized to kf1's keypoints); returns the count.
+int search_by_bow(const KeyFrame& kf1, const aie::place::FeatureVector& direct1, const KeyFrame& kf2,
+                  const aie::place::FeatureVector& direct2, std::vector<std::shared_ptr<MapPoint>>& matches12,
+                  double ratio = 0.75) AIE_REQUIRES(map_data);
 
 // matches12[i1]: kf2's point matched to kf1's keypoint i1 (null: none).
 // kf1's unmatched points are projected into kf2 with S21 and kf2's into kf1

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <initializer_list>
 #include <list>
 #include <memory>
@@ -76,6 +77,16 @@ class LocalMapping {
   void interrupt_ba() { abort_ba_ = true; }
   // Processes what is queued, then joins the thread. Idempotent.
   void stop() AIE_EXCLUDES(map_data, queue_mutex_);
+  // Threaded mode: cuts the running local BA short and blocks until local
+  // mapping is between two keyframes (or its thread has ended), where it
+  // stays until resume(); loop correction moves the map meanwhile
+  // (ORB-SLAM's RequestStop). Synchronous mode: returns at once.
+  void pause() AIE_EXCLUDES(map_data, queue_mutex_);
+  void resume() AIE_EXCLUDES(queue_mutex_);
+  // Called with every keyframe once it is processed (loop closing's queue);
+  // set before the thread starts.
+  using KeyframeListener = std::function<void(const std::shared_ptr<Map>&, const std::shared_ptr<KeyFrame>&)>;
+  void set_keyframe_listener(KeyframeListener listener) { listener_ = std::move(listener); }
 
   int keyframes_processed() const { return processed_.load(); }
   int local_ba_aborted() const { return ba_aborted_.load(); }
@@ -108,6 +119,10 @@ class LocalMapping {
   mutable Mutex queue_mutex_;
   std::condition_variable_any queue_cv_;
   std::condition_variable_any idle_cv_;  // signalled when a job ends with the queue empty
+  std::condition_variable_any pause_cv_;  // signalled when the thread pauses or ends
+  bool pause_requested_ AIE_GUARDED_BY(queue_mutex_) = false;
+  bool paused_ AIE_GUARDED_BY(queue_mutex_) = false;
+  KeyframeListener listener_;
   std::deque<Job> queue_ AIE_GUARDED_BY(queue_mutex_);
   bool stop_requested_ AIE_GUARDED_BY(queue_mutex_) = false;
   bool thread_running_ AIE_GUARDED_BY(queue_mutex_) = false;  // wait_until_idle() must not outlive the thread

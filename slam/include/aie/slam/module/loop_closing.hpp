@@ -1,0 +1,73 @@
+// Loop closing, the third thread (ORB-SLAM's LoopClosing): local mapping
+// hands it every keyframe it has processed; it looks for a loop in the
+// keyframe's map (LoopDetector) and corrects it (correct_loop) with local
+// mapping stopped between keyframes and the map's mutex held, so that no BA
+// copied out before the correction writes stale poses back and tracking sees
+// the map either before or after it. Synchronous (process_pending) in the
+// deterministic mode, as local mapping is.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "aie/slam/config.hpp"
+#include "aie/slam/data/map_lock.hpp"
+#include "aie/slam/module/loop_correction.hpp"
+#include "aie/slam/module/loop_detector.hpp"
+#include "aie/slam/system.hpp"
+#include "aie/slam/thread_annotations.hpp"
+#include "aie/slam/timing.hpp"
+
+namespace aie::slam {
+
+class LocalMapping;
+class KeyFrameDatabase;
+
+class LoopClosing {
+ public:
+  LoopClosing(const Config& config, StepTimes& times, const KeyFrameDatabase& database, LocalMapping& local_mapping);
+  ~LoopClosing();  // stop()
+
+  void start_thread() AIE_EXCLUDES(queue_mutex_);  // no-op in synchronous mode
+  // A keyframe local mapping has finished with (any thread).
+  void insert(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe) AIE_EXCLUDES(queue_mutex_);
+  // Synchronous mode: looks for loops at every queued keyframe, in order.
+  void process_pending() AIE_EXCLUDES(map_data, queue_mutex_);
+  // Processes what is queued, then joins the thread. Idempotent.
+  void stop() AIE_EXCLUDES(map_data, queue_mutex_);
+
+  std::vector<LoopClosure> loops() const AIE_EXCLUDES(loops_mutex_);
+  // Loops refused by the drift bound (LoopDetectorParams::max_shift_of_path).
+  int refused() const { return refused_.load(); }
+
+ private:
+  struct Job {
+    std::shared_ptr<Map> map;
+    std::shared_ptr<KeyFrame> keyframe;
+  };
+  void run() AIE_EXCLUDES(map_data, queue_mutex_);
+  bool pop(Job& job, bool wait) AIE_EXCLUDES(queue_mutex_);
+  void process(const Job& job) AIE_EXCLUDES(map_data);
+
+  Config config_;
+  StepTimes& times_;
+  LocalMapping& local_mapping_;
+  LoopDetector detector_;
+  bool threaded_;
+  mutable Mutex queue_mutex_;  // a leaf: nothing is locked under it
+  std::condition_variable_any queue_cv_;
+  std::deque<Job> queue_ AIE_GUARDED_BY(queue_mutex_);
+  bool stop_requested_ AIE_GUARDED_BY(queue_mutex_) = false;
+  std::thread thread_;
+  std::map<uint64_t, LoopEdges> loop_edges_;  // per map id; the loop thread's own
+  mutable Mutex loops_mutex_;
+  std::vector<LoopClosure> loops_ AIE_GUARDED_BY(loops_mutex_);
+  std::atomic<int> refused_{0};
+};
+
+}  // namespace aie::slam

@@ -1,0 +1,102 @@
+// Loop detection (ORB-SLAM's DetectLoop and ComputeSim3): a keyframe's
+// candidates from the keyframe database in its own map, not covisible with it
+// and scoring at least as well as its covisible neighbours; a candidate is
+// taken once its covisibility group has been a candidate for consecutive
+// keyframes; then a Sim(3) from bag-of-words matches (RANSAC on Horn's closed
+// form, Ceres refinement), a guided search through it, and enough matches
+// with the points around the candidate. A loop is also refused when its
+// correction is more than drift could explain (docs/design/0018-loop-closing.md).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <set>
+#include <vector>
+
+#include "aie/place/vocabulary.hpp"
+#include "aie/slam/data/map_lock.hpp"
+#include "aie/slam/geometry/sim3.hpp"
+#include "aie/slam/timing.hpp"
+
+namespace aie::slam {
+
+class KeyFrame;
+class MapPoint;
+class Map;
+class KeyFrameDatabase;
+
+// A loop found for a keyframe: where it is in the loop keyframe's frame.
+struct LoopMatch {
+  std::shared_ptr<KeyFrame> loop_keyframe;
+  Sim3 S_cw;  // the current keyframe's corrected world->camera similarity
+  // Per keypoint of the current keyframe: the loop side's point matched to it.
+  std::vector<std::shared_ptr<MapPoint>> matches;
+  // The points of the loop keyframe and its covisible neighbours (fused into
+  // the current side by the correction).
+  std::vector<std::shared_ptr<MapPoint>> loop_points;
+  int sim3_inliers = 0;  // after the refinement
+  int matches_total = 0;  // after the search around the loop keyframe
+};
+
+struct LoopDetectorParams {
+  int min_keyframes = 10;           // in the map before a loop is looked for
+  int keyframes_after_loop = 10;    // keyframes after a loop before the next
+  int consistency = 3;              // consecutive keyframes a candidate group must be seen for
+  int min_bow_matches = 20;         // worth a RANSAC
+  int min_sim3_inliers = 20;        // after RANSAC and after the refinement
+  int min_matches = 40;             // after the search around the loop keyframe
+  // The correction must be what drift could explain: its camera shift at
+  // most this share of the path from the loop keyframe (or of
+  // min_shift_depths median scene depths, for a short one), its rotation at
+  // most max_rotation_deg and its scale within [1 / max_scale, max_scale].
+  double max_shift_of_path = 0.25;
+  double min_shift_depths = 0.5;
+  double max_rotation_deg = 30;
+  double max_scale = 2.0;
+  uint64_t seed = 0;
+};
+
+// What the last detection did, for the log and the tests.
+struct LoopDetection {
+  int candidates = 0;           // from the database
+  int consistent = 0;           // with enough consistency
+  int best_sim3_inliers = 0;    // over the consistent candidates
+  bool refused_as_implausible = false;  // geometry passed, the correction did not
+};
+
+class LoopDetector {
+ public:
+  LoopDetector(const KeyFrameDatabase& database, const LoopDetectorParams& params, StepTimes& times)
+      : database_(database), params_(params), times_(times) {}
+
+  // Looks for a loop of `keyframe` (indexed in the database, in `map`). Takes
+  // the map's mutex as it needs it, so the caller holds none.
+  std::optional<LoopMatch> detect(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe)
+      AIE_EXCLUDES(map_data);
+  // A loop was closed at this keyframe: the next ones wait, and the groups start again.
+  void loop_closed(uint64_t keyframe_id);
+  const LoopDetection& last() const { return last_; }
+
+ private:
+  struct Group {
+    std::set<uint64_t> keyframes;
+    int consistency = 0;
+  };
+  std::optional<LoopMatch> match_candidate(const Map& map, KeyFrame& current, KeyFrame& candidate)
+      AIE_REQUIRES(map_data);
+  bool plausible(const Map& map, const KeyFrame& current, const KeyFrame& loop, const Sim3& S_cw) const
+      AIE_REQUIRES(map_data);
+
+  const KeyFrameDatabase& database_;
+  LoopDetectorParams params_;
+  StepTimes& times_;
+  std::vector<Group> groups_;  // the candidate groups of the previous keyframe
+  uint64_t groups_map_id_ = UINT64_MAX;
+  bool has_loop_ = false;
+  uint64_t last_loop_keyframe_id_ = 0;
+  uint64_t attempts_ = 0;  // seeds the RANSAC of each candidate
+  LoopDetection last_;
+};
+
+}  // namespace aie::slam

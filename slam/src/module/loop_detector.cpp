@@ -1,0 +1,211 @@
+#include "aie/slam/module/loop_detector.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+#include "aie/slam/data/keyframe_database.hpp"
+#include "aie/slam/data/map.hpp"
+#include "aie/slam/feature/orb_matcher.hpp"
+#include "aie/slam/feature/sim3_search.hpp"
+#include "aie/slam/log.hpp"
+#include "aie/slam/optimize/sim3_refinement.hpp"
+
+namespace aie::slam {
+
+namespace {
+
+// ORB-SLAM's guided-search windows (px at level 0): through the first Sim(3),
+// and around the loop keyframe with the refined one.
+constexpr double kSim3SearchRadiusPx = 7.5;
+constexpr double kLoopSearchRadiusPx = 10.0;
+
+// The correspondences of matches12 (current keypoint -> loop point) as the
+// two cameras see them; `keypoint` gives each one's current keypoint.
+std::vector<Sim3Match> sim3_matches(const KeyFrame& current, const KeyFrame& candidate,
+                                    const std::vector<std::shared_ptr<MapPoint>>& matches12, std::vector<int>& keypoint)
+    AIE_REQUIRES(map_data) {
+  std::vector<Sim3Match> out;
+  keypoint.clear();
+  const ScalePyramid& pyr = *current.pyramid;
+  for (size_t i = 0; i < matches12.size(); ++i) {
+    const auto& mp2 = matches12[i];
+    const auto& mp1 = current.map_points[i];
+    if (!mp2 || mp2->bad || !mp1 || mp1->bad) continue;
+    auto obs = mp2->observations.find(candidate.id);
+    if (obs == mp2->observations.end()) continue;
+    const int i2 = obs->second.second;
+    Sim3Match m;
+    m.p1 = current.T_cw * mp1->position;
+    m.p2 = candidate.T_cw * mp2->position;
+    m.x1 = current.features->undistorted[i];
+    m.x2 = candidate.features->undistorted[i2];
+    m.sigma2_1 = pyr.sigma2[current.features->keypoints[i].octave];
+    m.sigma2_2 = candidate.pyramid->sigma2[candidate.features->keypoints[i2].octave];
+    out.push_back(m);
+    keypoint.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+}  // namespace
+
+void LoopDetector::loop_closed(uint64_t keyframe_id) {
+  has_loop_ = true;
+  last_loop_keyframe_id_ = keyframe_id;
+  groups_.clear();
+}
+
+std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
+                                              const std::shared_ptr<KeyFrame>& keyframe) {
+  last_ = LoopDetection();
+  std::shared_ptr<const ViewWords> words;
+  std::unordered_set<uint64_t> excluded;
+  double min_score = 1;
+  {
+    MapLock lock(map->mutex);
+    if (keyframe->bad || !keyframe->words || !keyframe->features) return std::nullopt;
+    if (groups_map_id_ != map->id) {
+      groups_.clear();
+      groups_map_id_ = map->id;
+    }
+    if (map->keyframes().size() < static_cast<size_t>(params_.min_keyframes)) return std::nullopt;
+    if (has_loop_ && keyframe->id < last_loop_keyframe_id_ + params_.keyframes_after_loop) return std::nullopt;
+    words = keyframe->words;
+    excluded.insert(keyframe->id);
+    // The least score of a covisible neighbour: a loop must look at least as alike.
+    for (KeyFrame* nb : keyframe->best_covisibles(-1)) {
+      excluded.insert(nb->id);
+      if (nb->words) min_score = std::min(min_score, aie::place::score(words->bow, nb->words->bow));
+    }
+  }
+  const std::vector<KeyFrameDatabase::Candidate> candidates =
+      database_.loop_candidates(map->id, words->bow, excluded, min_score);
+  last_.candidates = static_cast<int>(candidates.size());
+  MapLock lock(map->mutex);
+  if (candidates.empty()) {
+    groups_.clear();
+    return std::nullopt;
+  }
+  // Consistency: a candidate's group (it and its neighbours) must share a
+  // keyframe with a group of the previous keyframe's candidates, for
+  // params_.consistency keyframes in a row.
+  std::vector<Group> groups;
+  std::vector<bool> continued(groups_.size(), false);
+  std::vector<std::shared_ptr<KeyFrame>> consistent;
+  for (const KeyFrameDatabase::Candidate& c : candidates) {
+    if (c.keyframe->bad) continue;
+    Group group;
+    group.keyframes.insert(c.keyframe->id);
+    for (KeyFrame* nb : c.keyframe->best_covisibles(-1)) group.keyframes.insert(nb->id);
+    bool enough = false, continues_any = false;
+    for (size_t g = 0; g < groups_.size(); ++g) {
+      const bool shares = std::any_of(group.keyframes.begin(), group.keyframes.end(),
+                                      [&](uint64_t id) { return groups_[g].keyframes.count(id) > 0; });
+      if (!shares) continue;
+      continues_any = true;
+      const int consistency = groups_[g].consistency + 1;
+      if (!continued[g]) {
+        groups.push_back({group.keyframes, consistency});
+        continued[g] = true;
+      }
+      if (consistency >= params_.consistency && !enough) {
+        consistent.push_back(c.keyframe);
+        enough = true;
+      }
+    }
+    if (!continues_any) groups.push_back({group.keyframes, 0});
+  }
+  groups_ = std::move(groups);
+  last_.consistent = static_cast<int>(consistent.size());
+  if (keyframe->bad) return std::nullopt;
+  ScopedStep step(times_, "loop_sim3");
+  for (const auto& candidate : consistent) {
+    std::optional<LoopMatch> match = match_candidate(*map, *keyframe, *candidate);
+    if (match) return match;
+  }
+  return std::nullopt;
+}
+
+std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, KeyFrame& current, KeyFrame& candidate) {
+  if (candidate.bad || !candidate.words || !candidate.features) return std::nullopt;
+  // Bag-of-words matches between the two keyframes' points.
+  std::vector<std::shared_ptr<MapPoint>> matches12;
+  const int bow_matches = search_by_bow(current, current.words->direct, candidate, candidate.words->direct, matches12);
+  std::vector<int> keypoint;
+  std::vector<Sim3Match> matches = sim3_matches(current, candidate, matches12, keypoint);
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug, "loop candidate kf %llu for kf %llu: %d BoW matches, %zu between points",
+                static_cast<unsigned long long>(candidate.id), static_cast<unsigned long long>(current.id),
+                bow_matches, matches.size());
+  if (static_cast<int>(matches.size()) < params_.min_bow_matches) return std::nullopt;
+  Sim3RansacParams ransac;
+  ransac.min_inliers = params_.min_sim3_inliers;
+  ransac.seed = params_.seed + 104729 * attempts_++;
+  const Sim3Estimate estimate = estimate_sim3_ransac(matches, *current.camera, *candidate.camera, ransac);
+  last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, estimate.inliers);
+  if (!estimate.ok) return std::nullopt;
+  // Only the inliers go on; the similarity finds the matches the words missed.
+  std::vector<std::shared_ptr<MapPoint>> guided(current.size());
+  for (size_t k = 0; k < matches.size(); ++k)
+    if (estimate.inlier[k]) guided[keypoint[k]] = matches12[keypoint[k]];
+  Sim3 S12 = estimate.S12;
+  search_by_sim3(current, candidate, guided, S12, kSim3SearchRadiusPx);
+  matches = sim3_matches(current, candidate, guided, keypoint);
+  std::vector<bool> inlier(matches.size(), true);
+  const int inliers = refine_sim3(matches, inlier, S12, *current.camera, *candidate.camera);
+  last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, inliers);
+  if (inliers < params_.min_sim3_inliers) return std::nullopt;
+
+  LoopMatch loop;
+  loop.loop_keyframe = candidate.shared_from_this();
+  loop.sim3_inliers = inliers;
+  loop.S_cw = S12 * Sim3(candidate.T_cw);
+  loop.matches.assign(current.size(), nullptr);
+  for (size_t k = 0; k < matches.size(); ++k)
+    if (inlier[k]) loop.matches[keypoint[k]] = guided[keypoint[k]];
+  // The points around the loop keyframe, projected with the corrected pose.
+  std::unordered_set<const MapPoint*> seen;
+  std::vector<KeyFrame*> around = candidate.best_covisibles(-1);
+  around.push_back(&candidate);
+  for (const KeyFrame* kf : around)
+    for (const auto& mp : kf->map_points)
+      if (mp && !mp->bad && seen.insert(mp.get()).second) loop.loop_points.push_back(mp);
+  search_by_projection_sim3(current, loop.S_cw, loop.loop_points, loop.matches, kLoopSearchRadiusPx);
+  loop.matches_total = static_cast<int>(
+      std::count_if(loop.matches.begin(), loop.matches.end(), [](const auto& mp) { return mp != nullptr; }));
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug, "loop candidate kf %llu for kf %llu: %d Sim(3) inliers, %d matches, scale %.3f",
+                static_cast<unsigned long long>(candidate.id), static_cast<unsigned long long>(current.id), inliers,
+                loop.matches_total, loop.S_cw.s);
+  if (loop.matches_total < params_.min_matches) return std::nullopt;
+  if (!plausible(map, current, candidate, loop.S_cw)) {
+    last_.refused_as_implausible = true;
+    return std::nullopt;
+  }
+  return loop;
+}
+
+bool LoopDetector::plausible(const Map& map, const KeyFrame& current, const KeyFrame& loop, const Sim3& S_cw) const {
+  if (!(S_cw.s < params_.max_scale && S_cw.s > 1.0 / params_.max_scale)) return false;
+  const double rotation = Eigen::AngleAxisd(S_cw.R * current.T_cw.rotation().transpose()).angle();
+  if (rotation > params_.max_rotation_deg * M_PI / 180.0) return false;
+  const Eigen::Vector3d corrected_center = S_cw.inverse().t;
+  const double shift = (corrected_center - current.camera_center()).norm();
+  // The path the camera took between the two, along the keyframes still alive.
+  double path = 0;
+  const KeyFrame* previous = nullptr;
+  for (auto it = map.keyframes().lower_bound(loop.id); it != map.keyframes().end() && it->first <= current.id; ++it) {
+    if (it->second->bad) continue;
+    if (previous) path += (it->second->camera_center() - previous->camera_center()).norm();
+    previous = it->second.get();
+  }
+  const double allowed = std::max(params_.max_shift_of_path * path, params_.min_shift_depths * current.median_depth());
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug, "loop kf %llu -> %llu: shift %.3f of %.3f allowed (path %.3f), rotation %.1f deg",
+                static_cast<unsigned long long>(current.id), static_cast<unsigned long long>(loop.id), shift, allowed,
+                path, rotation * 180 / M_PI);
+  return shift <= allowed;
+}
+
+}  // namespace aie::slam

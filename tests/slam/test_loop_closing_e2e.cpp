@@ -1,0 +1,98 @@
+// Loop closing end to end on rendered scenes: two laps of the textured room
+// close a loop and lower the ATE; a corridor whose wall and floor repeat one
+// tile (look-alike places, as a repetitive seabed) closes none.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "aie/slam/system.hpp"
+#include "synthetic_scene.hpp"
+
+namespace aie::slam {
+namespace {
+
+struct LoopRun {
+  Stats stats;
+  double ate = 0;
+  int matched = 0;
+};
+
+LoopRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& truth, const Config& config) {
+  const auto camera = test::test_camera();
+  System slam(camera, config);
+  for (const auto& p : truth) slam.track(scene.render(camera, p.T_world_cam), p.timestamp);
+  slam.shutdown();
+  LoopRun r;
+  r.stats = slam.stats();
+  r.ate = test::ate_rms_sim3(slam.trajectory(), truth, &r.matched);
+  return r;
+}
+
+std::string text(const LoopRun& r) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "ATE %.4f over %d frames, %d keyframes, %d maps, %zu loops (%d refused)", r.ate,
+                r.matched, r.stats.keyframes, r.stats.maps, r.stats.loops.size(), r.stats.loops_refused);
+  return buf;
+}
+
+// Two laps of a 12 s circle in the room: the second lap's start is a lap of
+// drift away from the first. The room's drift is within the revisit
+// search's window, which would re-use the first lap's points at once and
+// leave no loop to find, so the search is off here (ORB-SLAM's local map).
+TEST(LoopClosingEndToEnd, TwoLapsCloseALoopAndLowerTheAte) {
+  const test::SyntheticRoom room(8, 8, 3, 7);
+  const std::vector<StampedPose> truth = test::circle_trajectory(500, 20.0, 1.0, 12.0);
+  Config config;
+  config.deterministic = true;
+  config.revisit_keyframes = 0;
+  config.final_ba_iterations = 0;  // the loop's correction alone
+  const LoopRun on = run(room, truth, config);
+  config.loop_closing = false;
+  const LoopRun off = run(room, truth, config);
+  std::printf("loop closing: %s\nwithout:      %s\n", text(on).c_str(), text(off).c_str());
+  ASSERT_EQ(on.stats.maps, 1);
+  EXPECT_GE(on.stats.loops.size(), 1u);
+  EXPECT_TRUE(off.stats.loops.empty());
+  for (const auto& l : on.stats.loops) {
+    EXPECT_GE(l.inliers, 20);
+    EXPECT_GE(l.matches, 40);
+    EXPECT_LT(l.loop_keyframe_id, l.keyframe_id);
+  }
+  EXPECT_LT(on.ate, off.ate);
+}
+
+// Sideways along a corridor whose wall and floor repeat every 1.2 m: every
+// 1.2 m the view is the view of 1.2 m before, points and all, so the Sim(3)
+// between the two places has every inlier it needs. The drift bound must
+// refuse it (the look-alike place is a whole period away, after a path of one
+// period), and the map must stay one undistorted map.
+TEST(LoopClosingEndToEnd, ARepetitiveCorridorClosesNoLoop) {
+  const double period = 1.2;
+  const test::SyntheticRoom corridor = test::SyntheticRoom::repetitive_corridor(7.2, period, 5);
+  std::vector<StampedPose> truth;
+  const double fps = 20, speed = 0.25;
+  const Eigen::Vector3d forward = Eigen::Vector3d(0, std::cos(0.5), -std::sin(0.5)).normalized();
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  for (int i = 0; i < 400; ++i) {
+    const double t = i / fps;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().col(0) = right;
+    T.linear().col(1) = forward.cross(right);
+    T.linear().col(2) = forward;
+    T.translation() = Eigen::Vector3d(0.6 + speed * t, 0, 1.0);
+    truth.push_back({t, T, 0});
+  }
+  Config config;
+  config.deterministic = true;
+  const LoopRun r = run(corridor, truth, config);
+  std::printf("corridor: %s\n", text(r).c_str());
+  EXPECT_TRUE(r.stats.loops.empty());
+  // The test means something only if the look-alike places were matched.
+  EXPECT_GT(r.stats.loops_refused, 0);
+  EXPECT_EQ(r.stats.maps, 1);
+  EXPECT_LT(r.ate, 0.05);
+}
+
+}  // namespace
+}  // namespace aie::slam

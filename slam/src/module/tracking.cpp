@@ -133,6 +133,10 @@ TrackResult Tracking::track(Frame frame) {
       add_record(frame, true, frame.T_cw * last_ref_pose_at_track_.inverse());
       last_frame_ = frame;
       lock.unlock();
+      if (collapse_) {
+        result.map_collapsed = true;
+        leave_collapsed_map(frame, *collapse_);
+      }
     } else {
       lock.unlock();
       result.state = TrackingState::Lost;
@@ -174,6 +178,7 @@ bool Tracking::relocalize(Frame& frame, TrackResult& result) {
   const std::vector<KeyFrameDatabase::Candidate> candidates = relocalizer_->candidates(frame);
   if (frame.words) recorder_.count_relocalisation_attempt();
   for (const KeyFrameDatabase::Candidate& candidate : candidates) {
+    if (collapsed_maps_.count(candidate.map->id)) continue;  // its recent keyframes are wrong
     MapLock lock(candidate.map->mutex);
     const Relocalizer::Attempt attempt = relocalizer_->try_candidate(frame, candidate);
     if (log::enabled(log::Level::debug))
@@ -316,6 +321,7 @@ bool Tracking::create_initial_map(Frame& frame, const MonocularInitializer::Atte
   MapLock lock(map->mutex);
   map->clear();
   map->coarse_start = attempt.all_levels;
+  health_.erase(map->id);  // a failed start's keyframes are gone
   Frame& ref = initializer_.reference();
   ref.T_cw = Eigen::Isometry3d::Identity();
   ref.map_points.assign(ref.size(), nullptr);
@@ -553,10 +559,40 @@ void Tracking::create_keyframe(Frame& frame) {
     mp->compute_distinctive_descriptor();
   }
   kf->update_connections();
+  if (config_.detect_map_collapse) collapse_ = watch_map_health(*map, *kf, frame.matched_inliers());
   reference_keyframe_ = kf;
   last_keyframe_frame_id_ = frame.id;
   last_keyframe_id_ = kf->id;
   local_mapping_.insert(map, {kf});
+}
+
+std::optional<CollapseVerdict> Tracking::watch_map_health(const Map& map, const KeyFrame& keyframe, int tracked) {
+  MapHealthMonitor& monitor = health_.try_emplace(map.id, map.id, health_params_).first->second;
+  return monitor.observe_keyframe(measure_keyframe(keyframe, tracked));
+}
+
+void Tracking::leave_collapsed_map(const Frame& frame, const CollapseVerdict& verdict) {
+  collapse_.reset();
+  const uint64_t map_id = atlas_.active_map()->id;
+  MapCollapse c;
+  c.timestamp = frame.timestamp;
+  c.reason = verdict.reason;
+  c.map_id = map_id;
+  c.depth_ratio = verdict.depth_ratio;
+  recorder_.count_collapse(c);
+  log::writef(log::Level::info,
+              "map %llu collapsing at frame %llu (%s: its points %.1fx closer than the camera's motion explains, at %.3f "
+              "of its first second's distance): a new map starts",
+              static_cast<unsigned long long>(map_id), static_cast<unsigned long long>(frame.id), c.reason.c_str(),
+              verdict.unexplained, c.depth_ratio);
+  collapsed_maps_.insert(map_id);
+  health_.erase(map_id);
+  // As after a loss, relocalisation into another (sound) map comes first.
+  lost_once_ = true;
+  lost_frame_id_ = frame.id;
+  lost_timestamp_ = frame.timestamp;
+  lost_map_id_ = map_id;
+  start_new_map();
 }
 
 }  // namespace aie::slam

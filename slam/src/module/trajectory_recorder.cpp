@@ -70,6 +70,11 @@ void TrajectoryRecorder::count_relocalisation(const Relocalisation& relocalisati
   stats_.relocalisations.push_back(relocalisation);
 }
 
+void TrajectoryRecorder::count_collapse(const MapCollapse& collapse) {
+  MutexLock lock(mutex_);
+  stats_.collapses.push_back(collapse);
+}
+
 void TrajectoryRecorder::count_all_level_attempt() {
   MutexLock lock(mutex_);
   ++stats_.init_all_level_attempts;

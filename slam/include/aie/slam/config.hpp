@@ -84,6 +84,11 @@ struct Config {
   // orb_k10_L5.aievoc of the build tree or the install, and no relocalisation
   // (with a warning) where neither is found. A file named here must load.
   std::string vocabulary;
+  // A map whose scale collapses (its points coming closer, keyframe after
+  // keyframe, than the camera's motion explains, by 2x in all) is left for a
+  // new map rather than tracked on, and is no relocalisation target after
+  // (docs/design/0019-map-collapse.md; Stats::collapses). false: tracked on.
+  bool detect_map_collapse = true;
   // Loop closing (docs/design/0018-loop-closing.md): each keyframe local
   // mapping has processed is matched against the older keyframes of its map
   // (the same vocabulary); a loop found is corrected by a Sim(3) and an

@@ -27,6 +27,9 @@ struct TrackResult {
   bool initialized_now = false;  // this frame completed an initialisation
   bool relocalized = false;      // this frame was relocalised after a loss
   int64_t map_id = -1;           // the map the pose is in; -1 without a pose
+  // This frame found its map collapsing (Config::detect_map_collapse): the
+  // pose is the old map's, and the frames after it start a new map.
+  bool map_collapsed = false;
 };
 
 // One return from a loss by relocalisation (Config::relocalisation_window_s).
@@ -36,6 +39,14 @@ struct Relocalisation {
   double seconds_lost = 0;  // dataset time from the loss
   uint64_t map_id = 0;      // the map it returned to
   bool other_map = false;   // not the map that was lost (an older one)
+};
+
+// A map left because it was collapsing (Config::detect_map_collapse).
+struct MapCollapse {
+  double timestamp = 0;  // of the frame whose keyframe showed it
+  std::string reason;    // "scale_shrink" (aie/slam/module/map_health.hpp)
+  uint64_t map_id = 0;   // the map left
+  double depth_ratio = 0;  // its points' median distance then, over that in its first second
 };
 
 // One loop closed (Config::loop_closing).
@@ -73,10 +84,11 @@ struct Stats {
   std::vector<Relocalisation> relocalisations;  // every return from a loss, in order
   int relocalisation_attempts = 0;  // frames that queried the keyframe database
   int keyframes_indexed = 0;        // keyframes in the keyframe database (every map)
-  int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
   std::vector<LoopClosure> loops;   // every loop closed, in order
+  std::vector<MapCollapse> collapses;  // every map left as collapsing, in order
   double loop_closing_s = 0;        // wall time in the loop-closing module (detection and correction)
   int loops_refused = 0;            // loops whose geometry held but whose correction drift could not explain
+  int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
 };
 
 // What the caller knows of a frame that the pixels do not say.

@@ -7,13 +7,17 @@
 // (and relocalisation is still tried before each initialisation attempt).
 #pragma once
 
+#include <map>
 #include <memory>
+#include <optional>
+#include <set>
 #include <vector>
 
 #include "aie/slam/config.hpp"
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/module/initializer.hpp"
 #include "aie/slam/module/keyframe_policy.hpp"
+#include "aie/slam/module/map_health.hpp"
 #include "aie/slam/module/pre_init_poser.hpp"
 #include "aie/slam/module/trajectory_recorder.hpp"
 #include "aie/slam/system.hpp"
@@ -59,6 +63,12 @@ class Tracking {
   void add_revisited_keyframes(const Frame& frame) AIE_REQUIRES(map_data);
   KeyframeDecision decide_keyframe(const Frame& frame, int inliers) const AIE_REQUIRES(map_data);
   void create_keyframe(Frame& frame) AIE_REQUIRES(map_data);
+  // Feeds the new keyframe to its map's health monitor (Config::detect_map_collapse).
+  std::optional<CollapseVerdict> watch_map_health(const Map& map, const KeyFrame& keyframe, int tracked)
+      AIE_REQUIRES(map_data);
+  // The active map was found collapsing on `frame`: recorded, left for a new
+  // map, and no longer a relocalisation target (merging may still join it).
+  void leave_collapsed_map(const Frame& frame, const CollapseVerdict& verdict);
   void start_new_map();
   // Tracking failed on `frame`: relocalisation from the next frame, or a new map.
   void lost(const Frame& frame);
@@ -105,6 +115,10 @@ class Tracking {
   bool relocalized_once_ = false;
   uint64_t last_relocalized_frame_id_ = 0;
   bool loaded_start_pending_ = false;  // start_lost_in_loaded_atlas(): the first frame starts the loss
+  MapHealthParams health_params_;
+  std::map<uint64_t, MapHealthMonitor> health_;  // by map id
+  std::optional<CollapseVerdict> collapse_;  // found by the keyframe of the frame being tracked
+  std::set<uint64_t> collapsed_maps_;
 };
 
 }  // namespace aie::slam

@@ -45,6 +45,7 @@ class TrajectoryRecorder {
   void count_init_failure(InitFailure reason);
   void count_relocalisation_attempt();
   void count_relocalisation(const Relocalisation& relocalisation);
+  void count_collapse(const MapCollapse& collapse);
   void count_all_level_attempt();
   // The first initialisation only: the data time since the first record, and
   // the least parallax it needed.

@@ -1,0 +1,74 @@
+#include "aie/slam/module/map_health.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aie/slam/data/keyframe.hpp"
+#include "aie/slam/log.hpp"
+
+namespace aie::slam {
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+KeyframeHealth measure_keyframe(const KeyFrame& keyframe, int tracked) {
+  KeyframeHealth h;
+  h.timestamp = keyframe.timestamp;
+  h.center = keyframe.camera_center();
+  h.tracked = tracked;
+  std::vector<double> ranges, depths;
+  for (const auto& mp : keyframe.map_points) {
+    if (!mp || mp->bad) continue;
+    const double z = (keyframe.T_cw * mp->position).z();
+    if (!(z > 0)) continue;
+    depths.push_back(z);
+    ranges.push_back((mp->position - h.center).norm());
+  }
+  h.points = static_cast<int>(ranges.size());
+  h.median_range = median(ranges);
+  h.median_depth = median(depths);
+  return h;
+}
+
+double MapHealthMonitor::unexplained_shrink() const { return std::exp(log_shrink_); }
+
+std::optional<CollapseVerdict> MapHealthMonitor::observe_keyframe(const KeyframeHealth& h) {
+  if (h.points < params_.min_points || !(h.median_range > 0)) return std::nullopt;
+  if (first_timestamp_ < 0) first_timestamp_ = h.timestamp;
+  if (reference_range_ <= 0) {
+    early_ranges_.push_back(h.median_range);
+    if (h.timestamp - first_timestamp_ >= params_.reference_s) reference_range_ = median(early_ranges_);
+  }
+  double baseline = 0;
+  if (has_previous_) {
+    // The fall in log distance beyond what the baseline explains (baseline
+    // over distance bounds a static point's relative change); a rise, or a
+    // fall the motion explains, pays back what was accumulated.
+    baseline = (h.center - previous_center_).norm();
+    log_shrink_ = std::max(0.0, log_shrink_ + std::log(previous_range_ / h.median_range) - baseline / previous_range_);
+  }
+  has_previous_ = true;
+  previous_center_ = h.center;
+  previous_range_ = h.median_range;
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug,
+                "map health: map %llu t %.3f range %.4f depth %.4f baseline %.4f points %d tracked %d shrink %.3f (reference %.4f)",
+                static_cast<unsigned long long>(map_id_), h.timestamp, h.median_range, h.median_depth, baseline, h.points,
+                h.tracked, unexplained_shrink(), reference_range_);
+  if (log_shrink_ <= std::log(params_.shrink_factor)) return std::nullopt;
+  CollapseVerdict v;
+  v.reason = "scale_shrink";
+  const double reference = reference_range_ > 0 ? reference_range_ : median(early_ranges_);
+  v.depth_ratio = reference > 0 ? h.median_range / reference : 0;
+  v.unexplained = unexplained_shrink();
+  return v;
+}
+
+}  // namespace aie::slam

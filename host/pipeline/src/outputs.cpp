@@ -226,6 +226,23 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("relocalisation_events", returns)
       .add("relocalisation_attempts", stats.relocalisation_attempts)
       .add("keyframes_indexed", stats.keyframes_indexed);
+  // Loops closed in a map (docs/design/0018-loop-closing.md).
+  std::vector<std::string> loops;
+  for (const auto& l : stats.loops) {
+    JsonObject e;
+    e.add("timestamp", l.timestamp)
+        .add("keyframe_id", static_cast<unsigned long long>(l.keyframe_id))
+        .add("loop_keyframe_id", static_cast<unsigned long long>(l.loop_keyframe_id))
+        .add("map_id", static_cast<unsigned long long>(l.map_id))
+        .add("inliers", l.inliers)
+        .add("matches", l.matches)
+        .add("scale", l.scale);
+    loops.push_back(e.str());
+  }
+  m.add("loop_closing", cfg.loop_closing)
+      .add("loops_closed", static_cast<unsigned long>(stats.loops.size()))
+      .add("loop_events", loops)
+      .add("loop_closing_s", stats.loop_closing_s);
   // Map files (slam/io/README.md).
   m.add("load_map", o.load_map).add("save_map", o.save_map).add("localisation_only", cfg.localisation_only);
   m.add("keyframes_loaded", sum.keyframes_loaded);

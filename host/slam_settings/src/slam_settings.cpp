@@ -69,6 +69,7 @@ const Key kKeys[] = {
     {"relocalisation_window_s", &Config::relocalisation_window_s, 0, 60},
     {"relocalisation_min_inliers", &Config::relocalisation_min_inliers, 10, 100000},
     {"vocabulary", &Config::vocabulary},
+    {"loop_closing", &Config::loop_closing},
     {"live_camera", &Config::wait_for_local_mapping, -kAny, kAny, true},
     {"threaded_mapping", &Config::threaded},
     {"deterministic", &Config::deterministic},

@@ -24,3 +24,13 @@ if(TARGET aquavisnet)
 endif()
 add_test(NAME bench_pipeline COMMAND bench_pipeline --frames 4 --rounds 1)
 set_tests_properties(bench_pipeline PROPERTIES LABELS bench)
+
+# bench_map_file: a map file's size, load (decode, adopt) and save times
+# (slam/io). CI runs it once on the fuzz seed (label bench).
+if(TARGET aie_slam_io)
+  add_executable(bench_map_file bench_map_file.cpp)
+  target_link_libraries(bench_map_file PRIVATE aie_slam_io aie_slam)
+  add_test(NAME bench_map_file
+    COMMAND bench_map_file ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/two_keyframes.aiemap --rounds 1)
+  set_tests_properties(bench_map_file PROPERTIES LABELS bench)
+endif()

@@ -6,7 +6,6 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 
 #include "atlas_proto.hpp"
 
@@ -115,12 +114,15 @@ void save_atlas(const System& system, const std::string& path) {
 }
 
 AtlasSnapshot read_atlas(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) refuse(path, "cannot be read: " + errno_text());
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) refuse(path, "cannot be read");
-  return decode_atlas(bytes.str(), path);
+  // One read of the whole file: a map is megabytes.
+  const std::streamoff size = in.tellg();
+  if (size < 0) refuse(path, "cannot be read");
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size)) refuse(path, "cannot be read");
+  return decode_atlas(bytes, path);
 }
 
 void load_atlas(System& system, const std::string& path) {

@@ -32,6 +32,11 @@ if(TARGET aie_pipeline)
   add_dependencies(test_map_reuse_e2e aie)
   set_tests_properties(${test_map_reuse_e2e_TESTS} PROPERTIES TIMEOUT 600)
 
+  # A collapsing map flagged and left for a new one; clear water raises none (~3 min).
+  aie_add_test(test_map_collapse_e2e SOURCES test_map_collapse_e2e.cpp
+    LIBS aie_pipeline aie_sim Boost::filesystem LABELS e2e)
+  set_tests_properties(${test_map_collapse_e2e_TESTS} PROPERTIES TIMEOUT 900)
+
   aie_add_test(test_run_e2e SOURCES test_run_e2e.cpp
     LIBS aie_pipeline aie_sim aie_eval aie_camera Boost::filesystem ${OpenCV_LIBS} LABELS e2e)
   add_dependencies(test_run_e2e fusion clahe_sub dcp_uti)

@@ -226,6 +226,19 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("relocalisation_events", returns)
       .add("relocalisation_attempts", stats.relocalisation_attempts)
       .add("keyframes_indexed", stats.keyframes_indexed);
+  // Maps left as collapsing (docs/design/0019-map-collapse.md).
+  std::vector<std::string> collapses;
+  for (const auto& c : stats.collapses) {
+    JsonObject e;
+    e.add("timestamp", c.timestamp)
+        .add("reason", c.reason)
+        .add("map_id", static_cast<unsigned long long>(c.map_id))
+        .add("depth_ratio", c.depth_ratio);
+    collapses.push_back(e.str());
+  }
+  m.add("detect_map_collapse", cfg.detect_map_collapse)
+      .add("collapses", static_cast<unsigned long>(stats.collapses.size()))
+      .add("collapse_events", collapses);
   // Loops closed in a map (docs/design/0018-loop-closing.md).
   std::vector<std::string> loops;
   for (const auto& l : stats.loops) {
@@ -337,7 +350,7 @@ void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
 
 FramesCsv::FramesCsv(const std::string& path) : file_(path) {
   file_.append("index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
-               "contrast,confidence,error,map,relocalized\n");
+               "contrast,confidence,error,map,relocalized,collapse\n");
 }
 
 void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,
@@ -347,7 +360,8 @@ void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEn
         << ',' << csv_field(enh.chain) << ',' << std::setprecision(3) << enh.total_ms << ',' << slam_ms << ','
         << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
         << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << ','
-      << (tr.has_pose ? tr.map_id : -1) << ',' << (tr.relocalized ? 1 : 0) << '\n';
+      << (tr.has_pose ? tr.map_id : -1) << ',' << (tr.relocalized ? 1 : 0) << ','
+      << (tr.map_collapsed ? 1 : 0) << '\n';
   file_.append(row.str());
 }
 

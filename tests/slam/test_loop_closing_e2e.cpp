@@ -62,6 +62,25 @@ TEST(LoopClosingEndToEnd, TwoLapsCloseALoopAndLowerTheAte) {
   EXPECT_LT(on.ate, off.ate);
 }
 
+// The same two laps with local mapping and loop closing in their threads:
+// the correction pauses local mapping and holds the map while tracking goes
+// on around it (the ThreadSanitizer pass of scripts/sanitize runs this one).
+TEST(LoopClosingEndToEnd, ALoopClosesWhileTrackingGoesOn) {
+  const test::SyntheticRoom room(8, 8, 3, 7);
+  const std::vector<StampedPose> truth = test::circle_trajectory(500, 20.0, 1.0, 12.0);
+  Config config;
+  config.threaded = true;
+  config.revisit_keyframes = 0;
+  config.final_ba_iterations = 0;
+  const LoopRun r = run(room, truth, config);
+  std::printf("threaded: %s\n", text(r).c_str());
+  EXPECT_GE(r.stats.loops.size(), 1u);
+  EXPECT_EQ(r.stats.frames_lost, 0);
+  EXPECT_EQ(r.stats.maps, 1);
+  EXPECT_EQ(r.matched, static_cast<int>(truth.size()));
+  EXPECT_LT(r.ate, 0.025);  // without loop closing: 0.04 (deterministic)
+}
+
 // Sideways along a corridor whose wall and floor repeat every 1.2 m: every
 // 1.2 m the view is the view of 1.2 m before, points and all, so the Sim(3)
 // between the two places has every inlier it needs. The drift bound must

@@ -303,6 +303,10 @@ const RevisitRun& run_lap_and_revisit(int revisit_keyframes, double covered_rati
   config.revisit_keyframes = revisit_keyframes;
   config.keyframe_covered_ratio = covered_ratio;
   config.final_ba_iterations = final_ba_iterations;
+  // Loop closing fuses a revisit's duplicate points too (its own tests are in
+  // test_loop_closing_e2e): these runs measure the revisit search and the
+  // covered-view rule alone.
+  config.loop_closing = false;
   System slam(test::test_camera(), config);
   RevisitRun r;
   for (size_t i = 0; i < seq.images.size(); ++i) {

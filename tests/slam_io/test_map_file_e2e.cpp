@@ -1,10 +1,12 @@
 // Map files (slam/io) on a real atlas: a run on the rendered room is saved
 // and loaded with the same keyframes, keypoints, descriptors, points,
 // observations, covisibility, spanning tree and bags of words, and a frame
-// relocalises in the loaded atlas to the pose the run gave it.
+// relocalises in the loaded atlas to the pose the run gave it; a camera
+// elsewhere gets the relocalisation window before a new map.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -108,6 +110,44 @@ TEST(MapFile, AFrameLocalisesToTheSamePoseBeforeAndAfterSaving) {
   ASSERT_NE(run_pose, nullptr);
   // In map units (the first keyframe's median depth is 1): within 1%.
   EXPECT_LT((run_pose->T_world_cam.translation() - after.T_world_cam.translation()).norm(), 0.01);
+}
+
+// A loaded map that the camera is not in: the first second of frames is
+// relocalisation only (no start of a new map while the loaded one may still
+// be found), then the initialiser starts a second map; localisation only
+// never does, and makes no keyframe.
+TEST(MapFile, AnotherPlaceGetsTheRelocalisationWindowBeforeANewMap) {
+  const Made& m = made();
+  test::SyntheticRoom elsewhere(6, 10, 3, 11);
+  const auto path = test::circle_trajectory(60, kFps, 1.5, 8.0);
+  std::vector<cv::Mat> images;
+  for (const auto& p : path) images.push_back(elsewhere.render(test::test_camera(), p.T_world_cam));
+  for (const bool localisation_only : {false, true}) {
+    Config c = config();
+    c.localisation_only = localisation_only;
+    System slam(test::test_camera(), c);
+    slam.adopt_atlas(m.atlas);
+    double first_ok = -1;
+    for (size_t i = 0; i < images.size(); ++i) {
+      const TrackResult r = slam.track(images[i], i / kFps);
+      if (r.state == TrackingState::Ok && first_ok < 0) first_ok = i / kFps;
+      EXPECT_FALSE(r.relocalized) << "frame " << i;
+    }
+    const Stats st = slam.stats();
+    if (localisation_only) {
+      EXPECT_LT(first_ok, 0);
+      EXPECT_EQ(st.maps, 1);
+      EXPECT_EQ(st.keyframes, st.keyframes_loaded);
+    } else {
+      // A new map once the window is over (the room's own tracking may start more than one).
+      EXPECT_GE(first_ok, c.relocalisation_window_s);
+      EXPECT_GE(st.maps, 2);
+      EXPECT_GT(st.keyframes, st.keyframes_loaded);
+      std::printf("elsewhere: first pose at %.2f s, %d maps, %d of %d frames tracked, %zu collapses\n", first_ok,
+                  st.maps, st.frames_tracked, st.frames, st.collapses.size());
+    }
+    EXPECT_GE(st.relocalisation_attempts, static_cast<int>(c.relocalisation_window_s * kFps));
+  }
 }
 
 }  // namespace

@@ -150,5 +150,34 @@ TEST(MapFile, AnotherPlaceGetsTheRelocalisationWindowBeforeANewMap) {
   }
 }
 
+// With local mapping in its thread (the ThreadSanitizer pass runs this one):
+// a loaded atlas is tracked from its first frame, localisation only makes no
+// keyframe, and without it local mapping takes the new keyframes into the
+// loaded map (and may cull loaded ones out of the database meanwhile).
+TEST(MapFile, ALoadedAtlasIsTrackedWithLocalMappingInItsThread) {
+  const Made& m = made();
+  for (const bool localisation_only : {true, false}) {
+    Config c;
+    c.threaded = true;
+    c.localisation_only = localisation_only;
+    System slam(test::test_camera(), c);
+    slam.adopt_atlas(m.atlas);
+    int tracked = 0;
+    for (int i = 30; i < kFrames; ++i) tracked += slam.track(m.images[i], i / kFps).state == TrackingState::Ok;
+    slam.shutdown();
+    const Stats st = slam.stats();
+    EXPECT_GE(tracked, kFrames - 30 - 2) << (localisation_only ? "localisation only" : "mapping");
+    EXPECT_EQ(st.maps, 1);
+    ASSERT_FALSE(st.relocalisations.empty());
+    EXPECT_LE(st.relocalisations.front().timestamp, 30 / kFps + 0.25);
+    if (localisation_only) {
+      EXPECT_EQ(st.keyframes, st.keyframes_loaded);
+      EXPECT_EQ(st.keyframes_indexed, st.keyframes_loaded);
+    }
+    // What the system holds afterwards still saves and decodes.
+    EXPECT_NO_THROW(io::decode_atlas(io::encode_atlas(slam.export_atlas()), "after"));
+  }
+}
+
 }  // namespace
 }  // namespace aie::slam

@@ -108,7 +108,12 @@ TEST(MapReuse, ALoadedMapLocalisesARunInOtherWaterWithoutNewKeyframes) {
 }
 
 TEST(MapReuse, AFileThatIsNotAMapOrOfAnotherCameraIsRefusedWithExitThree) {
-  const Sequences& s = sequences();
+  // A short loop of its own: the refusals need no long sequence.
+  struct {
+    aie::test::WorkDir dir{"aie-map-refused"};
+    fs::path clear;
+  } s;
+  s.clear = aie::test::simulated(s.dir.path / "clear", "normal", 60, kSeed);
   const fs::path out = s.dir.path / "refused";
   const std::string not_map = (s.clear / "camera.yaml").string();
   const auto r = aie_run({"--load-map", not_map}, s.clear, out);
@@ -117,7 +122,7 @@ TEST(MapReuse, AFileThatIsNotAMapOrOfAnotherCameraIsRefusedWithExitThree) {
 
   // The clear loop's map against the same loop at half size: another camera.
   const std::string map_file = (s.dir.path / "short.aiemap").string();
-  const auto r1 = aie_run({"--save-map", map_file, "--max-frames", "60"}, s.clear, s.dir.path / "short");
+  const auto r1 = aie_run({"--save-map", map_file}, s.clear, s.dir.path / "short");
   ASSERT_EQ(r1.code, 0) << r1.err;
   aie::sim::SimulateOptions o;
   o.out_dir = (s.dir.path / "small").string();

@@ -1,6 +1,6 @@
 // What the pipeline's tests need around a run: a work folder removed at the
 // end, a file's text, a real `aie` (or any) process with its output captured,
-// and a simulated sequence, so that each test says what it checks rather than
+// a simulated sequence and the options of a deterministic run, so that each test says what it checks rather than
 // how it forks.
 #pragma once
 
@@ -22,6 +22,10 @@
 #if __has_include("aie/sim/simulate.hpp")
 #include "aie/sim/simulate.hpp"
 #define AIE_RUN_SUPPORT_SIMULATE 1
+#endif
+#if __has_include("aie/pipeline/run.hpp")
+#include "aie/pipeline/run.hpp"
+#define AIE_RUN_SUPPORT_PIPELINE 1
 #endif
 
 namespace aie::test {
@@ -98,6 +102,23 @@ inline boost::filesystem::path simulated(const boost::filesystem::path& out_dir,
   o.seed = seed;
   aie::sim::simulate_sequence(o);
   return out_dir;
+}
+#endif
+
+#ifdef AIE_RUN_SUPPORT_PIPELINE
+// A quiet, deterministic run of `mission` over `dataset` into `out_dir`, with
+// plugins from `plugin_paths` only: what the pipeline's tests start from.
+inline aie::pipeline::RunOptions deterministic_run(const boost::filesystem::path& dataset,
+                                                   const boost::filesystem::path& out_dir, const std::string& mission,
+                                                   std::vector<std::string> plugin_paths) {
+  aie::pipeline::RunOptions o;
+  o.mission = mission;
+  o.dataset = dataset.string();
+  o.out_dir = out_dir.string();
+  o.deterministic = true;
+  o.quiet = true;
+  o.plugin_paths = std::move(plugin_paths);
+  return o;
 }
 #endif
 

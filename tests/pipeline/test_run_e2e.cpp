@@ -21,6 +21,7 @@
 #include "aie/eval/trajectory.hpp"
 #include "aie/pipeline/run.hpp"
 #include "aie/sim/simulate.hpp"
+#include "run_support.hpp"
 
 namespace fs = boost::filesystem;
 using aie::pipeline::RunOptions;
@@ -28,30 +29,14 @@ using Json = nlohmann::json;
 
 namespace {
 
-// Removed when the test process ends (CTest runs each test in its own process).
-struct WorkDir {
-  fs::path path = fs::temp_directory_path() / fs::unique_path("aie-run-e2e-%%%%-%%%%");
-  WorkDir() { fs::create_directories(path); }
-  ~WorkDir() {
-    boost::system::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
 fs::path work_dir() {
-  static const WorkDir dir;
+  static const aie::test::WorkDir dir("aie-run-e2e");
   return dir.path;
 }
 
 // A short loop in the given water, rendered into the work folder.
 fs::path simulated(const std::string& name, const std::string& condition, int frames, uint64_t seed) {
-  aie::sim::SimulateOptions o;
-  o.out_dir = (work_dir() / name).string();
-  o.condition = condition;
-  o.trajectory.frames = frames;
-  o.seed = seed;
-  aie::sim::simulate_sequence(o);
-  return fs::path(o.out_dir);
+  return aie::test::simulated(work_dir() / name, condition, frames, seed);
 }
 
 // One normal-water loop, rendered once for all tests.
@@ -70,12 +55,7 @@ fs::path copy_without_groundtruth(const std::string& name) {
   return seq;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p.string());
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using aie::test::slurp;
 
 // A run's metrics.json (throws, failing the test, when it is not JSON).
 Json metrics_of(const std::string& out_dir) { return Json::parse(slurp(fs::path(out_dir) / "metrics.json")); }
@@ -86,14 +66,7 @@ Json init_failures(const aie::pipeline::RunSummary& s) {
 }
 
 RunOptions options(const fs::path& dataset, const std::string& out, const std::string& mission = "baseline") {
-  RunOptions o;
-  o.mission = mission;
-  o.dataset = dataset.string();
-  o.out_dir = (work_dir() / out).string();
-  o.deterministic = true;
-  o.quiet = true;
-  o.plugin_paths = {AIE_PLUGIN_DIR};
-  return o;
+  return aie::test::deterministic_run(dataset, work_dir() / out, mission, {AIE_PLUGIN_DIR});
 }
 
 // Writes a mission named `name` with the given slam settings; returns its path.

@@ -57,14 +57,7 @@ int csv_rows(const fs::path& path) {
 }
 
 RunOptions options(const fs::path& dataset, const std::string& out, const std::string& mission = "baseline") {
-  RunOptions o;
-  o.mission = mission;
-  o.dataset = dataset.string();
-  o.out_dir = (work_dir() / out).string();
-  o.deterministic = true;
-  o.quiet = true;
-  o.plugin_paths = {AIE_PLUGIN_DIR, AIE_PIPELINE_FIXTURE_DIR};
-  return o;
+  return aie::test::deterministic_run(dataset, work_dir() / out, mission, {AIE_PLUGIN_DIR, AIE_PIPELINE_FIXTURE_DIR});
 }
 
 // The RunError that run(o) throws; fails the test when it returns.

@@ -86,10 +86,14 @@ std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::relocalisation_candid
 }
 
 std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::loop_candidates(
-    uint64_t map_id, const aie::place::BowVector& bow, const std::unordered_set<uint64_t>& excluded,
-    double min_score) const {
+    uint64_t map_id, uint64_t before_id, const aie::place::BowVector& bow,
+    const std::unordered_set<uint64_t>& excluded, double min_score) const {
   return best_of_covisible_groups(score_shared_words(
-      bow, [&](const Entry& e) { return e.map->id == map_id && !excluded.count(e.keyframe->id); }, min_score));
+      bow,
+      [&](const Entry& e) {
+        return e.map->id == map_id && e.keyframe->id < before_id && !excluded.count(e.keyframe->id);
+      },
+      min_score));
 }
 
 std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::best_of_covisible_groups(

@@ -19,6 +19,8 @@ namespace {
 // and around the loop keyframe with the refined one.
 constexpr double kSim3SearchRadiusPx = 7.5;
 constexpr double kLoopSearchRadiusPx = 10.0;
+// The candidate's best neighbours matched with it by bag of words (ORB-SLAM3's 5).
+constexpr int kWindowNeighbours = 5;
 
 // The correspondences of matches12 (current keypoint -> loop point) as the
 // two cameras see them; `keypoint` gives each one's current keypoint.
@@ -32,16 +34,23 @@ std::vector<Sim3Match> sim3_matches(const KeyFrame& current, const KeyFrame& can
     const auto& mp2 = matches12[i];
     const auto& mp1 = current.map_points[i];
     if (!mp2 || mp2->bad || !mp1 || mp1->bad) continue;
-    auto obs = mp2->observations.find(candidate.id);
-    if (obs == mp2->observations.end()) continue;
-    const int i2 = obs->second.second;
     Sim3Match m;
     m.p1 = current.T_cw * mp1->position;
     m.p2 = candidate.T_cw * mp2->position;
     m.x1 = current.features->undistorted[i];
-    m.x2 = candidate.features->undistorted[i2];
     m.sigma2_1 = pyr.sigma2[current.features->keypoints[i].octave];
-    m.sigma2_2 = candidate.pyramid->sigma2[candidate.features->keypoints[i2].octave];
+    auto obs = mp2->observations.find(candidate.id);
+    if (obs != mp2->observations.end()) {
+      const int i2 = obs->second.second;
+      m.x2 = candidate.features->undistorted[i2];
+      m.sigma2_2 = candidate.pyramid->sigma2[candidate.features->keypoints[i2].octave];
+    } else {
+      // A point of the candidate's neighbours that it does not observe: it
+      // stands where the map puts it, so only image 1 tests it.
+      if (m.p2.z() <= 0 || !candidate.camera->in_image(candidate.camera->project(m.p2))) continue;
+      m.x2 = candidate.camera->project(m.p2);
+      m.sigma2_2 = m.sigma2_1;
+    }
     out.push_back(m);
     keypoint.push_back(static_cast<int>(i));
   }
@@ -80,7 +89,7 @@ std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
     }
   }
   const std::vector<KeyFrameDatabase::Candidate> candidates =
-      database_.loop_candidates(map->id, words->bow, excluded, min_score);
+      database_.loop_candidates(map->id, keyframe->id, words->bow, excluded, min_score);
   last_.candidates = static_cast<int>(candidates.size());
   MapLock lock(map->mutex);
   if (candidates.empty()) {
@@ -129,9 +138,21 @@ std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
 
 std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, KeyFrame& current, KeyFrame& candidate) {
   if (candidate.bad || !candidate.words || !candidate.features) return std::nullopt;
-  // Bag-of-words matches between the two keyframes' points.
-  std::vector<std::shared_ptr<MapPoint>> matches12;
-  const int bow_matches = search_by_bow(current, current.words->direct, candidate, candidate.words->direct, matches12);
+  // Bag-of-words matches of the current keyframe's points with those of the
+  // candidate and its best neighbours (ORB-SLAM3's covisibility window): in
+  // dark or turbid water one keyframe alone shares too few.
+  std::vector<std::shared_ptr<MapPoint>> matches12(current.size());
+  std::vector<KeyFrame*> window = candidate.best_covisibles(kWindowNeighbours);
+  window.insert(window.begin(), &candidate);
+  for (const KeyFrame* kf : window) {
+    if (kf->bad || !kf->words || !kf->features) continue;
+    std::vector<std::shared_ptr<MapPoint>> found;
+    search_by_bow(current, current.words->direct, *kf, kf->words->direct, found);
+    for (size_t i = 0; i < found.size() && i < matches12.size(); ++i)
+      if (found[i] && !matches12[i]) matches12[i] = found[i];
+  }
+  const int bow_matches = static_cast<int>(
+      std::count_if(matches12.begin(), matches12.end(), [](const auto& mp) { return mp != nullptr; }));
   std::vector<int> keypoint;
   std::vector<Sim3Match> matches = sim3_matches(current, candidate, matches12, keypoint);
   if (log::enabled(log::Level::debug))

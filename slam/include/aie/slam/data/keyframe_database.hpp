@@ -58,11 +58,12 @@ class KeyFrameDatabase {
       AIE_EXCLUDES(mutex_, map_data);
 
   // ORB-SLAM's loop query: the same scoring and grouping, over the keyframes
-  // of one map only, leaving out `excluded` (the query and its covisible
-  // neighbours) and every keyframe scoring below `min_score` (the least score
-  // of the query's covisible neighbours). Takes that map's mutex, so the
-  // caller must hold none.
-  std::vector<Candidate> loop_candidates(uint64_t map_id, const aie::place::BowVector& bow,
+  // of one map older than the query (ids below `before_id`: local mapping
+  // indexes keyframes before the loop thread has seen them), leaving out
+  // `excluded` (the query's covisible neighbours) and every keyframe scoring
+  // below `min_score` (the least score of those neighbours). Takes that
+  // map's mutex, so the caller must hold none.
+  std::vector<Candidate> loop_candidates(uint64_t map_id, uint64_t before_id, const aie::place::BowVector& bow,
                                          const std::unordered_set<uint64_t>& excluded, double min_score) const
       AIE_EXCLUDES(mutex_, map_data);
 

@@ -34,3 +34,18 @@ if(TARGET aie_slam_io)
     COMMAND bench_map_file ${PROJECT_SOURCE_DIR}/tests/fixtures/maps/two_keyframes.aiemap --rounds 1)
   set_tests_properties(bench_map_file PROPERTIES LABELS bench)
 endif()
+
+# bench_place_second_lap: place recognition on the second lap of a simulated
+# loop against a database of the first lap's keyframes (the share of frames
+# whose top-ranked keyframe is the true revisited one). CI runs it on a short
+# fast render (label bench); the figures are in docs/experiments.
+if(TARGET aie_sim AND TARGET aie_slam)
+  add_executable(bench_place_second_lap bench_place_second_lap.cpp)
+  target_link_libraries(bench_place_second_lap PRIVATE aie_slam aie_sim aie_camera Boost::program_options
+    opencv_imgcodecs)
+  target_compile_definitions(bench_place_second_lap PRIVATE AIE_HAVE_SIM
+    AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")
+  add_test(NAME bench_place_second_lap
+    COMMAND bench_place_second_lap --simulate ${CMAKE_CURRENT_BINARY_DIR}/place_second_lap_smoke_180_1.5 --frames 180 --speed 1.5)
+  set_tests_properties(bench_place_second_lap PROPERTIES LABELS bench)
+endif()

@@ -12,6 +12,8 @@
 //   bench_place_second_lap --sequence DIR        a folder `aie simulate --trajectory loop` wrote
 //   bench_place_second_lap --simulate DIR --frames 900 --seed S --condition C
 //                                                renders it first (with the simulator)
+//   --enhance                                    SUB-CLAHE before the core, as the front end does in dark
+//                                                or turbid water
 // The lap is the ground truth's period: the first return to the start after
 // the farthest point of the path. Prints one line per query kind.
 #include <Eigen/Geometry>
@@ -30,6 +32,8 @@
 #include <unordered_set>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "aie/camera/pinhole_camera.hpp"
 #include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/atlas_transfer.hpp"
@@ -39,6 +43,7 @@
 #ifdef AIE_HAVE_SIM
 #include "aie/sim/simulate.hpp"
 #endif
+#include "sub_clahe.hpp"
 
 namespace {
 
@@ -119,19 +124,29 @@ double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 struct Score {
-  int queries = 0, answered = 0, exact = 0, among3 = 0, exact_seen = 0, near = 0;
+  int queries = 0, answered = 0, exact = 0, among3 = 0, exact_seen = 0, near = 0, within_10cm = 0, near_among = 0;
   std::vector<double> top_error_cm;  // the top keyframe's distance from the frame's true position
   void print(const char* kind) const {
     std::vector<double> e = top_error_cm;
     std::sort(e.begin(), e.end());
     auto pct = [&](double q) { return e.empty() ? 0.0 : e[static_cast<size_t>(q * (e.size() - 1))]; };
     const double n = std::max(1, queries);
-    std::printf("%-15s queries %4d  answered %5.1f%%  exact %5.1f%%  among 3 nearest %5.1f%%  exact by seen place %5.1f%%  near %5.1f%%  "
+    std::printf("%-15s queries %4d  answered %5.1f%%  exact %5.1f%%  among 3 nearest %5.1f%%  exact by seen place %5.1f%%  near %5.1f%%  within 10 cm %5.1f%%  a near one among the candidates %5.1f%%  "
                 "top-keyframe error cm: median %.1f p90 %.1f max %.1f\n",
-                kind, queries, 100 * answered / n, 100 * exact / n, 100 * among3 / n, 100 * exact_seen / n, 100 * near / n, pct(0.5),
+                kind, queries, 100 * answered / n, 100 * exact / n, 100 * among3 / n, 100 * exact_seen / n, 100 * near / n, 100 * within_10cm / n, 100 * near_among / n, pct(0.5),
                 pct(0.9), pct(1.0));
   }
 };
+
+// The image as the core gets it: gray, after SUB-CLAHE (the front end's
+// enhancer for dark and turbid water) where `enhance` says so.
+cv::Mat load_gray(const std::string& path, bool enhance) {
+  if (!enhance) return cv::imread(path, cv::IMREAD_GRAYSCALE);
+  cv::Mat enhanced, gray;
+  aie::clahe_sub::sub_clahe(cv::imread(path, cv::IMREAD_COLOR), enhanced, {});
+  cv::cvtColor(enhanced, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
 
 }  // namespace
 
@@ -140,12 +155,14 @@ int main(int argc, char** argv) {
   std::string sequence_dir, simulate_dir, condition = "normal";
   int frames = 900;
   double speed = 0.2;
+  bool enhance = false;
   uint64_t seed = 1;
   double view_deg = 30, near_cm = 20, near_deg = 20;
   po::options_description desc("bench_place_second_lap");
   desc.add_options()("help,h", "this help")("sequence", po::value(&sequence_dir), "folder of `aie simulate --trajectory loop`")(
       "simulate", po::value(&simulate_dir), "render a loop into DIR first (when it has no rgb.txt)")(
       "frames", po::value(&frames)->default_value(900), "frames to render (20 fps; a lap is ~390)")(
+      "enhance", po::bool_switch(&enhance), "SUB-CLAHE every image first (lap 1 and the queries)")(
       "speed", po::value(&speed)->default_value(0.2), "mean speed to render at, m/s")(
       "seed", po::value(&seed)->default_value(1), "simulator seed")(
       "condition", po::value(&condition)->default_value("normal"), "simulator condition")(
@@ -197,7 +214,9 @@ int main(int argc, char** argv) {
     aie::slam::AtlasSnapshot atlas_snapshot;
     {
       aie::slam::System slam(camera, config);
-      for (size_t i = 0; i < lap; ++i) slam.track(cv::imread(seq.images[i], cv::IMREAD_GRAYSCALE), seq.timestamps[i]);
+      aie::slam::FrameInfo info;
+      info.enhanced = enhance;
+      for (size_t i = 0; i < lap; ++i) slam.track(load_gray(seq.images[i], enhance), seq.timestamps[i], info);
       slam.shutdown();
       atlas_snapshot = slam.export_atlas();
     }
@@ -269,7 +288,7 @@ int main(int argc, char** argv) {
       };
       std::vector<cv::KeyPoint> keypoints;
       cv::Mat descriptors;
-      extractor.extract(cv::imread(seq.images[i], cv::IMREAD_GRAYSCALE), keypoints, descriptors);
+      extractor.extract(load_gray(seq.images[i], enhance), keypoints, descriptors);
       const auto words = aie::slam::compute_words(vocabulary, descriptors);
       auto judge = [&](Score& s, const std::vector<aie::slam::KeyFrameDatabase::Candidate>& c) {
         ++s.queries;
@@ -282,6 +301,16 @@ int main(int argc, char** argv) {
         if (among_nearest(c.front().keyframe->id)) ++s.among3;
         if (c.front().keyframe->id == seen_id) ++s.exact_seen;
         if (cm <= near_cm && angle_deg(Tk.linear().col(2), view) <= near_deg) ++s.near;
+        if (cm <= 10 && angle_deg(Tk.linear().col(2), view) <= near_deg) ++s.within_10cm;
+        // The relocaliser tries every candidate in turn, not only the first.
+        for (const auto& candidate : c) {
+          const Eigen::Isometry3d& Tc = keyframe_truth.at(candidate.keyframe->id);
+          if (100 * (Tc.translation() - T.translation()).norm() <= near_cm &&
+              angle_deg(Tc.linear().col(2), view) <= near_deg) {
+            ++s.near_among;
+            break;
+          }
+        }
       };
       judge(reloc, database.relocalisation_candidates(words->bow));
       judge(loop, database.loop_candidates(largest_map, UINT64_MAX, words->bow, no_exclusions, 0.0));

@@ -73,6 +73,11 @@ bool optimize_pose_graph(PoseGraph& graph, int iterations) {
   if (problem.NumResidualBlocks() == 0) return true;
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // Eigen's sparse Cholesky where Ceres has it: SuiteSparse's runs OpenMP
+  // threads of its own, which ThreadSanitizer cannot follow (it reported them
+  // racing with the loop thread) and which the shared machine does not need.
+  if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE))
+    options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   options.max_num_iterations = iterations;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;

@@ -125,15 +125,16 @@ double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 struct Score {
   int queries = 0, answered = 0, exact = 0, among3 = 0, exact_seen = 0, near = 0, within_10cm = 0, near_among = 0;
+  size_t candidates = 0;  // returned, over all queries
   std::vector<double> top_error_cm;  // the top keyframe's distance from the frame's true position
   void print(const char* kind) const {
     std::vector<double> e = top_error_cm;
     std::sort(e.begin(), e.end());
     auto pct = [&](double q) { return e.empty() ? 0.0 : e[static_cast<size_t>(q * (e.size() - 1))]; };
     const double n = std::max(1, queries);
-    std::printf("%-15s queries %4d  answered %5.1f%%  exact %5.1f%%  among 3 nearest %5.1f%%  exact by seen place %5.1f%%  near %5.1f%%  within 10 cm %5.1f%%  a near one among the candidates %5.1f%%  "
+    std::printf("%-15s queries %4d  answered %5.1f%%  exact %5.1f%%  among 3 nearest %5.1f%%  exact by seen place %5.1f%%  near %5.1f%%  within 10 cm %5.1f%%  a near one among the candidates %5.1f%% (%.1f per query)  "
                 "top-keyframe error cm: median %.1f p90 %.1f max %.1f\n",
-                kind, queries, 100 * answered / n, 100 * exact / n, 100 * among3 / n, 100 * exact_seen / n, 100 * near / n, 100 * within_10cm / n, 100 * near_among / n, pct(0.5),
+                kind, queries, 100 * answered / n, 100 * exact / n, 100 * among3 / n, 100 * exact_seen / n, 100 * near / n, 100 * within_10cm / n, 100 * near_among / n, candidates / n, pct(0.5),
                 pct(0.9), pct(1.0));
   }
 };
@@ -292,6 +293,7 @@ int main(int argc, char** argv) {
       const auto words = aie::slam::compute_words(vocabulary, descriptors);
       auto judge = [&](Score& s, const std::vector<aie::slam::KeyFrameDatabase::Candidate>& c) {
         ++s.queries;
+        s.candidates += c.size();
         if (c.empty()) return;
         ++s.answered;
         const Eigen::Isometry3d& Tk = keyframe_truth.at(c.front().keyframe->id);

@@ -35,6 +35,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/eval/trajectory.hpp"
 #include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/atlas_transfer.hpp"
 #include "aie/slam/feature/orb_extractor.hpp"
@@ -78,13 +79,11 @@ Sequence read_sequence(const std::string& dir) {
     s.timestamps.push_back(std::stod(r[0]));
     s.images.push_back(dir + "/" + r[1]);
   }
-  for (const auto& r : read_table(dir + "/groundtruth.txt")) {
-    if (r.size() < 8) continue;
+  // The project's TUM reader, so that a malformed line is refused naming it.
+  for (const auto& g : aie::eval::read_tum(dir + "/groundtruth.txt").poses) {
     StampedPose p;
-    p.timestamp = std::stod(r[0]);
-    const Eigen::Quaterniond q(std::stod(r[7]), std::stod(r[4]), std::stod(r[5]), std::stod(r[6]));
-    p.T_world_cam.linear() = q.normalized().toRotationMatrix();
-    p.T_world_cam.translation() = Eigen::Vector3d(std::stod(r[1]), std::stod(r[2]), std::stod(r[3]));
+    p.timestamp = g.timestamp;
+    p.T_world_cam = g.matrix();
     s.truth.push_back(p);
   }
   if (s.truth.size() != s.images.size())

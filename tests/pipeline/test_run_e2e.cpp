@@ -115,7 +115,7 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   EXPECT_EQ(metrics.value("maps", -1), 1) << metrics;
   for (const char* key : {"frames_tracked", "init_time_s", "tracking_duration_s", "keyframes", "map_points", "fps",
                           "peak_rss_mb", "ate_rms", "ate_mean", "scale_drift", "init_rotation_error_deg",
-                          "init_direction_error_deg"})
+                          "init_direction_error_deg", "loops_closed", "loops_refused", "loop_closing_s"})
     EXPECT_TRUE(metrics.contains(key) && metrics[key].is_number()) << key << " in " << metrics;
   // frames.csv: a header and one row per frame.
   std::ifstream csv((out / "frames.csv").string());

@@ -255,6 +255,7 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
   m.add("loop_closing", cfg.loop_closing)
       .add("loops_closed", static_cast<unsigned long>(stats.loops.size()))
       .add("loop_events", loops)
+      .add("loops_refused", stats.loops_refused)
       .add("loop_closing_s", stats.loop_closing_s);
   // Map files (slam/io/README.md).
   m.add("load_map", o.load_map).add("save_map", o.save_map).add("localisation_only", cfg.localisation_only);

@@ -41,7 +41,7 @@ endif()
 # fast render (label bench); the figures are in docs/experiments.
 if(TARGET aie_sim AND TARGET aie_slam AND TARGET aie_clahe_sub_algo)
   add_executable(bench_place_second_lap bench_place_second_lap.cpp)
-  target_link_libraries(bench_place_second_lap PRIVATE aie_slam aie_eval aie_sim aie_camera aie_clahe_sub_algo Boost::program_options
+  target_link_libraries(bench_place_second_lap PRIVATE aie_slam aie_dataset aie_eval aie_sim aie_camera aie_clahe_sub_algo Boost::program_options
     opencv_imgcodecs opencv_imgproc)
   target_compile_definitions(bench_place_second_lap PRIVATE AIE_HAVE_SIM
     AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")

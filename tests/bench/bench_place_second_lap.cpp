@@ -35,6 +35,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "aie/camera/pinhole_camera.hpp"
+#include "aie/dataset/sequence.hpp"
 #include "aie/eval/trajectory.hpp"
 #include "aie/place/vocabulary.hpp"
 #include "aie/slam/data/atlas_transfer.hpp"
@@ -56,30 +57,13 @@ struct Sequence {
   std::vector<StampedPose> truth;  // one per image, in order
 };
 
-std::vector<std::vector<std::string>> read_table(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ss(line);
-    std::vector<std::string> fields;
-    std::string f;
-    while (ss >> f) fields.push_back(f);
-    if (!fields.empty()) rows.push_back(fields);
-  }
-  return rows;
-}
-
 Sequence read_sequence(const std::string& dir) {
   Sequence s;
-  for (const auto& r : read_table(dir + "/rgb.txt")) {
-    if (r.size() < 2) throw std::runtime_error(dir + "/rgb.txt: expected 'timestamp path'");
-    s.timestamps.push_back(std::stod(r[0]));
-    s.images.push_back(dir + "/" + r[1]);
+  // The project's readers, so that a malformed line is refused naming it.
+  for (const auto& f : aie::dataset::read_tum_list(dir)) {
+    s.timestamps.push_back(f.timestamp);
+    s.images.push_back(f.path);
   }
-  // The project's TUM reader, so that a malformed line is refused naming it.
   for (const auto& g : aie::eval::read_tum(dir + "/groundtruth.txt").poses) {
     StampedPose p;
     p.timestamp = g.timestamp;

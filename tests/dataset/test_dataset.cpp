@@ -286,3 +286,20 @@ TEST(Dataset, EveryFrameTheFirstIncludedIsCheckedAgainstTheCamerasSize) {
   seen.clear();
   EXPECT_EQ(read_all(*open_sequence(tum.dir.string(), quiet_options(&seen))).size(), 1u);
 }
+
+// Tools that load the images themselves (the benchmarks) get the same list and
+// the same refusals as open_sequence, without reading a frame.
+TEST(Dataset, TheTumListIsReadWithoutTheImagesAndRefusedTheSameWay) {
+  const auto frames = read_tum_list(kData + "tum_small");
+  ASSERT_EQ(frames.size(), 4u);
+  EXPECT_DOUBLE_EQ(frames[2].timestamp, 0.1);
+  EXPECT_NE(frames[1].path.find("tum_small/rgb/000001.png"), std::string::npos) << frames[1].path;
+
+  const EditedCopy tum("tum_small", "rgb.txt", "0.000000 rgb/000000.png\n0.050000\n");
+  try {
+    read_tum_list(tum.dir.string());
+    ADD_FAILURE() << "a line without a file name was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb.txt:2: expected 'timestamp filename'"), std::string::npos) << e.what();
+  }
+}

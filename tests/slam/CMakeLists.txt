@@ -42,7 +42,8 @@ aie_add_test(test_loop_closing_e2e
 
 # bench_slam: the figures against the issue's targets (not a pass/fail test).
 add_executable(bench_slam bench_slam.cpp)
-target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera opencv_imgcodecs Boost::program_options Boost::filesystem)
+target_link_libraries(bench_slam PRIVATE aie_slam aie_slam_testing aie_camera aie_dataset aie_eval opencv_imgcodecs
+  Boost::program_options Boost::filesystem)
 if(TARGET aie_sim)
   target_link_libraries(bench_slam PRIVATE aie_sim)
   target_compile_definitions(bench_slam PRIVATE AIE_HAVE_SIM)

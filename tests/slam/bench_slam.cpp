@@ -20,6 +20,8 @@
 #include <unistd.h>
 
 #include "aie/camera/orbslam_settings.hpp"
+#include "aie/dataset/sequence.hpp"
+#include "aie/eval/trajectory.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/system.hpp"
 #include "synthetic_scene.hpp"
@@ -38,39 +40,18 @@ struct Sequence {
   std::vector<StampedPose> truth;
 };
 
-std::vector<std::vector<std::string>> read_table(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ss(line);
-    std::vector<std::string> fields;
-    std::string f;
-    while (ss >> f) fields.push_back(f);
-    if (!fields.empty()) rows.push_back(fields);
-  }
-  return rows;
-}
-
+// The project's readers, so that a malformed line of either file is refused naming it.
 Sequence read_tum(const std::string& dir) {
   Sequence s;
-  int line = 0;
-  for (const auto& r : read_table(dir + "/rgb.txt")) {
-    ++line;
-    if (r.size() < 2) throw std::runtime_error(dir + "/rgb.txt: row " + std::to_string(line) + ": expected 'timestamp path'");
-    s.timestamps.push_back(std::stod(r[0]));
-    s.images.push_back(dir + "/" + r[1]);
+  for (const auto& f : aie::dataset::read_tum_list(dir)) {
+    s.timestamps.push_back(f.timestamp);
+    s.images.push_back(f.path);
   }
   if (std::filesystem::exists(dir + "/groundtruth.txt"))
-    for (const auto& r : read_table(dir + "/groundtruth.txt")) {
-      if (r.size() < 8) continue;
+    for (const auto& g : aie::eval::read_tum(dir + "/groundtruth.txt").poses) {
       StampedPose p;
-      p.timestamp = std::stod(r[0]);
-      Eigen::Quaterniond q(std::stod(r[7]), std::stod(r[4]), std::stod(r[5]), std::stod(r[6]));
-      p.T_world_cam.linear() = q.normalized().toRotationMatrix();
-      p.T_world_cam.translation() = Eigen::Vector3d(std::stod(r[1]), std::stod(r[2]), std::stod(r[3]));
+      p.timestamp = g.timestamp;
+      p.T_world_cam = g.matrix();
       s.truth.push_back(p);
     }
   return s;

@@ -54,10 +54,7 @@ std::optional<camera::PinholeCamera> find_camera(const fs::path& dir, const Open
   return std::nullopt;
 }
 
-struct Entry {
-  double timestamp;
-  std::string path;
-};
+using Entry = ListedFrame;
 
 // TUM, EuRoC and image folders: a list of timestamped image files.
 class ListReader : public SequenceReader {
@@ -143,7 +140,10 @@ class VideoReader : public SequenceReader {
   int index_ = 0;
 };
 
-std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions& o) {
+}  // namespace
+
+std::vector<ListedFrame> read_tum_list(const std::string& folder) {
+  const fs::path dir(folder);
   const fs::path list = dir / "rgb.txt";
   std::ifstream f(list.string());
   if (!f) fail(list.string(), "cannot be opened");
@@ -167,6 +167,13 @@ std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions&
     entries.push_back({t, (dir / file).string()});
   }
   if (entries.empty()) fail(list.string(), "lists no frames");
+  return entries;
+}
+
+namespace {
+
+std::unique_ptr<SequenceReader> open_tum(const fs::path& dir, const OpenOptions& o) {
+  std::vector<Entry> entries = read_tum_list(dir.string());
   auto r = std::make_unique<ListReader>(Format::tum, dir.string(), o, std::move(entries));
   if (fs::is_regular_file(dir / "groundtruth.txt")) r->set_groundtruth((dir / "groundtruth.txt").string());
   std::string cam_path;

@@ -94,6 +94,18 @@ class SequenceReader {
   std::string size_reference_;   // the camera file; empty: the first frame
 };
 
+// One frame a TUM rgb.txt lists: its time and its image file (joined to the folder).
+struct ListedFrame {
+  double timestamp = 0;
+  std::string path;
+};
+
+// The frames of a TUM folder's rgb.txt, as open_sequence reads them, for tools
+// that load the images themselves. Throws std::runtime_error naming the file and
+// line for a malformed line or a timestamp that does not increase, and for a
+// list without frames.
+std::vector<ListedFrame> read_tum_list(const std::string& dir);
+
 // Opens a sequence, detecting the format (unless options.format says it):
 // a folder with rgb.txt -> TUM; with mav0/ (or cam0/data.csv, or data.csv +
 // data/) -> EuRoC; a folder of images -> image folder; a file -> video.

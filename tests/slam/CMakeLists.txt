@@ -14,8 +14,9 @@ aie_add_test(test_slam_unit
   LIBS aie_slam aie_slam_testing)
 target_compile_definitions(test_slam_unit PRIVATE AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")
 
-# The map-health monitor on series of keyframe statistics.
-aie_add_test(test_map_health SOURCES test_map_health.cpp LIBS aie_slam)
+# The map-health monitor on series of keyframe statistics and on keyframes of
+# a known scene.
+aie_add_test(test_map_health SOURCES test_map_health.cpp LIBS aie_slam aie_slam_testing)
 
 # The SLAM log through `aie`: --log-level on a short simulated run.
 aie_add_test(test_slam_cli SOURCES test_slam_cli.cpp LIBS Boost::filesystem)

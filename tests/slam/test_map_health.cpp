@@ -1,21 +1,36 @@
-// The map-health monitor on series of keyframe statistics: what a sound map
-// and a collapsing one look like to it, without a map or a tracker.
+// The map-health monitor on series of keyframe statistics, and on keyframes
+// made from a known scene: what a sound map, a turning camera and a
+// collapsing map look like to it, without a tracker.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <optional>
+#include <vector>
 
+#include "aie/slam/data/keyframe.hpp"
 #include "aie/slam/module/map_health.hpp"
+#include "map_fixture.hpp"
 
 namespace aie::slam {
 namespace {
 
-// A camera moving at `step` map units per keyframe along x, its points at
-// median distance `range`.
+std::shared_ptr<const CameraGeometry> series_camera() {
+  static const auto camera = std::make_shared<CameraGeometry>(test::test_camera());
+  return camera;
+}
+
+// A camera at x on the x axis looking along z, its 150 points spread over its
+// image, each at distance `range`.
 KeyframeHealth keyframe(int k, double x, double range) {
   KeyframeHealth h;
   h.timestamp = 0.15 * k;  // a keyframe every 3 frames at 20 fps
   h.center = Eigen::Vector3d(x, 0, 0);
+  h.T_cw = Eigen::Isometry3d(Eigen::Translation3d(-h.center));
+  h.camera = series_camera();
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j < 10; ++j)
+      h.positions.push_back(h.center + range * h.camera->unproject_normalized({40.0 + 40 * i, 40.0 + 44 * j}).normalized());
   h.median_range = range;
   h.median_depth = 0.8 * range;
   h.points = 150;
@@ -103,6 +118,85 @@ TEST(MapHealth, TheFactorIsTheShrinkBeyondTheMotion) {
   const auto v = still.observe_keyframe(keyframe(2, 0, 0.45));  // 2.2x
   ASSERT_TRUE(v);
   EXPECT_NEAR(v->unexplained, 1.0 / 0.45, 1e-9);
+}
+
+// Keyframes made as tracking makes them: a camera at T_cw seeing those of
+// `scene` that fall in its image, each a map point of its own.
+class SceneKeyframes {
+ public:
+  explicit SceneKeyframes(std::vector<Eigen::Vector3d> scene) : scene_(std::move(scene)) {}
+  KeyframeHealth measure(uint64_t id, const Eigen::Isometry3d& T_cw) {
+    std::vector<Eigen::Vector3d> seen;
+    for (const auto& X : scene_) {
+      const Eigen::Vector3d pc = T_cw * X;
+      if (pc.z() > 0.05 && camera_->in_image(camera_->project(pc))) seen.push_back(X);
+    }
+    auto f = std::make_shared<Features>();
+    for (const auto& X : seen) {
+      const Eigen::Vector2d px = camera_->project(T_cw * X);
+      f->keypoints.emplace_back(cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y())), 31.0f);
+      f->undistorted.push_back(px);
+    }
+    KeyFrame kf(id, 0, test::assemble_frame(3 * id, T_cw, camera_, pyramid_, f));
+    for (size_t i = 0; i < seen.size(); ++i) kf.map_points[i] = std::make_shared<MapPoint>(next_point_++, 0, seen[i], &kf);
+    return measure_keyframe(kf, static_cast<int>(seen.size()));
+  }
+
+ private:
+  std::vector<Eigen::Vector3d> scene_;
+  std::shared_ptr<const CameraGeometry> camera_ = std::make_shared<CameraGeometry>(test::test_camera());
+  std::shared_ptr<const ScalePyramid> pyramid_ = std::make_shared<ScalePyramid>(8, 1.2);
+  uint64_t next_point_ = 0;
+};
+
+// An ROV at rest tilting its camera from a wall 3 m ahead down to the floor
+// 1 m below, 3 degrees a keyframe: the points in view come 2.7x closer
+// (wall to floor) with no baseline, yet no point moved. The points both
+// keyframes can see keep their distance; that is what a collapse changes.
+TEST(MapHealth, ACameraPitchingFromAFarWallToTheNearFloorIsNoCollapse) {
+  std::vector<Eigen::Vector3d> scene;  // x right, y down, z forward; a point every 10 cm
+  for (double x = -5; x <= 5; x += 0.1) {
+    for (double y = -3; y < 1; y += 0.1) scene.emplace_back(x, y, 3.0);   // the wall
+    for (double z = 0.1; z < 3; z += 0.1) scene.emplace_back(x, 1.0, z);  // the floor
+  }
+  SceneKeyframes keyframes(scene);
+  MapHealthMonitor monitor(0);
+  double first_range = 0, last_range = 0;
+  for (int k = 0; k <= 25; ++k) {
+    Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
+    T_wc.linear() = Eigen::AngleAxisd(-3.0 * k * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const KeyframeHealth h = keyframes.measure(static_cast<uint64_t>(k), T_wc.inverse());
+    ASSERT_GE(h.points, 100) << k;
+    (k == 0 ? first_range : last_range) = h.median_range;
+    EXPECT_FALSE(monitor.observe_keyframe(h)) << "keyframe " << k << ", pitched " << 3 * k << " degrees";
+  }
+  EXPECT_GT(first_range / last_range, 2.0) << "the scene in view came closer by more than the factor";
+  EXPECT_LT(monitor.unexplained_shrink(), 1.1);
+}
+
+// The same scene where each keyframe's new points come out 5% closer than
+// the ones before them in the same place (too short baselines) while the
+// camera creeps forward: the shared view shrinks; it fires.
+TEST(MapHealth, PointsInTheSharedViewComingCloserThanTheCameraMovesFire) {
+  MapHealthMonitor monitor(0);
+  std::optional<CollapseVerdict> verdict;
+  int k = 0;
+  double z = 0;
+  for (; k < 60 && !verdict; ++k) {
+    const double scale = k < 5 ? 1.0 : std::pow(0.95, k - 5);
+    std::vector<Eigen::Vector3d> scene;
+    for (double x = -3; x <= 3; x += 0.1)
+      for (double y = -2; y <= 2; y += 0.1) scene.emplace_back(x * scale, y * scale, z + 3.0 * scale);
+    SceneKeyframes keyframes(scene);
+    Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
+    T_wc.translation() = Eigen::Vector3d(0, 0, z);
+    verdict = monitor.observe_keyframe(keyframes.measure(static_cast<uint64_t>(k), T_wc.inverse()));
+    z += 0.015 * 3.0 * scale;  // the tracked motion shrinks with the map
+  }
+  ASSERT_TRUE(verdict);
+  // Within 4 s of the shrink's start, before the map is at a quarter of its size.
+  EXPECT_LE(k - 5, 27);
+  EXPECT_GT(verdict->depth_ratio, 0.25);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "aie/slam/data/camera_geometry.hpp"
 #include "aie/slam/data/keyframe.hpp"
 #include "aie/slam/log.hpp"
 
@@ -16,6 +17,17 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The distances from `from`'s camera of its points that `to`'s camera has in
+// its image: the part of `from`'s view the two keyframes share.
+std::vector<double> ranges_in_view_of(const KeyframeHealth& from, const KeyframeHealth& to) {
+  std::vector<double> ranges;
+  for (const Eigen::Vector3d& p : from.positions) {
+    const Eigen::Vector3d pc = to.T_cw * p;
+    if (pc.z() > 0 && to.camera->in_image(to.camera->project(pc))) ranges.push_back((p - from.center).norm());
+  }
+  return ranges;
+}
+
 }  // namespace
 
 KeyframeHealth measure_keyframe(const KeyFrame& keyframe, int tracked) {
@@ -23,6 +35,8 @@ KeyframeHealth measure_keyframe(const KeyFrame& keyframe, int tracked) {
   h.timestamp = keyframe.timestamp;
   h.center = keyframe.camera_center();
   h.tracked = tracked;
+  h.T_cw = keyframe.T_cw;
+  h.camera = keyframe.camera;
   std::vector<double> ranges, depths;
   for (const auto& mp : keyframe.map_points) {
     if (!mp || mp->bad) continue;
@@ -30,6 +44,7 @@ KeyframeHealth measure_keyframe(const KeyFrame& keyframe, int tracked) {
     if (!(z > 0)) continue;
     depths.push_back(z);
     ranges.push_back((mp->position - h.center).norm());
+    h.positions.push_back(mp->position);
   }
   h.points = static_cast<int>(ranges.size());
   h.median_range = median(ranges);
@@ -46,22 +61,30 @@ std::optional<CollapseVerdict> MapHealthMonitor::observe_keyframe(const Keyframe
     early_ranges_.push_back(h.median_range);
     if (h.timestamp - first_timestamp_ >= params_.reference_s) reference_range_ = median(early_ranges_);
   }
-  double baseline = 0;
+  double baseline = 0, before = 0, now = 0;
+  size_t shared = 0;
   if (has_previous_) {
-    // The fall in log distance beyond what the baseline explains (baseline
-    // over distance bounds a static point's relative change); a rise, or a
-    // fall the motion explains, pays back what was accumulated.
-    baseline = (h.center - previous_center_).norm();
-    log_shrink_ = std::max(0.0, log_shrink_ + std::log(previous_range_ / h.median_range) - baseline / previous_range_);
+    // Over the view both keyframes share (the previous one's points as they
+    // were then, against this one's now): the fall in log distance beyond
+    // what the baseline explains (baseline over distance bounds a static
+    // point's relative change). A rise, or a fall the motion explains, pays
+    // back what was accumulated; too small a shared view says nothing.
+    baseline = (h.center - previous_.center).norm();
+    const std::vector<double> then_ranges = ranges_in_view_of(previous_, h), now_ranges = ranges_in_view_of(h, previous_);
+    shared = std::min(then_ranges.size(), now_ranges.size());
+    before = median(then_ranges);
+    now = median(now_ranges);
+    if (shared >= static_cast<size_t>(params_.min_points) && before > 0 && now > 0)
+      log_shrink_ = std::max(0.0, log_shrink_ + std::log(before / now) - baseline / before);
   }
   has_previous_ = true;
-  previous_center_ = h.center;
-  previous_range_ = h.median_range;
+  previous_ = h;
   if (log::enabled(log::Level::debug))
     log::writef(log::Level::debug,
-                "map health: map %llu t %.3f range %.4f depth %.4f baseline %.4f points %d tracked %d shrink %.3f (reference %.4f)",
+                "map health: map %llu t %.3f range %.4f depth %.4f baseline %.4f points %d tracked %d shared %zu "
+                "(%.4f -> %.4f) shrink %.3f (reference %.4f)",
                 static_cast<unsigned long long>(map_id_), h.timestamp, h.median_range, h.median_depth, baseline, h.points,
-                h.tracked, unexplained_shrink(), reference_range_);
+                h.tracked, shared, before, now, unexplained_shrink(), reference_range_);
   if (log_shrink_ <= std::log(params_.shrink_factor)) return std::nullopt;
   CollapseVerdict v;
   v.reason = "scale_shrink";

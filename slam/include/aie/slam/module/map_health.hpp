@@ -6,18 +6,21 @@
 //
 // The rule: a static point's distance from the camera changes by at most the
 // distance the camera moved. So from one keyframe to the next, the median
-// distance of the keyframe's points may fall by the baseline between them,
-// not more. A map whose scale shrinks (new points triangulated too close from
-// noisy short baselines, and the camera tracked at their scale) shows the
-// scene falling closer, keyframe after keyframe, faster than the camera
-// moves. The monitor adds up that unexplained shrink in log scale (a CUSUM,
-// reset at zero) and calls the map collapsing once it exceeds
-// MapHealthParams::shrink_factor. Units cancel (distances over distances),
-// so the rule holds at any map scale and needs no ground truth.
+// distance of the points in the view both keyframes share may fall by the
+// baseline between them, not more. A map whose scale shrinks (new points
+// triangulated too close from noisy short baselines, and the camera tracked
+// at their scale) shows the scene in that view falling closer, keyframe after
+// keyframe, faster than the camera moves. The monitor adds up that
+// unexplained shrink in log scale (a CUSUM, reset at zero) and calls the map
+// collapsing once it exceeds MapHealthParams::shrink_factor. Units cancel
+// (distances over distances), so the rule holds at any map scale and needs no
+// ground truth. Only the shared view counts because a camera that turns sees
+// other places, nearer or farther, without any point having moved.
 #pragma once
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +30,7 @@
 namespace aie::slam {
 
 class KeyFrame;
+struct CameraGeometry;
 
 // What a keyframe says of its map's health, measured when it is made.
 struct KeyframeHealth {
@@ -36,6 +40,11 @@ struct KeyframeHealth {
   double median_depth = 0;  // the same as camera z (logged, for comparison)
   int points = 0;           // the keyframe's points
   int tracked = 0;          // the frame's inliers
+  // What the next keyframe compares with: the view (pose and image) and the
+  // points' positions as they were when this keyframe was made.
+  Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();
+  std::shared_ptr<const CameraGeometry> camera;
+  std::vector<Eigen::Vector3d> positions;
 };
 
 // Measures a keyframe's health. Caller holds the map mutex.
@@ -73,8 +82,7 @@ class MapHealthMonitor {
   MapHealthParams params_;
   uint64_t map_id_ = 0;
   bool has_previous_ = false;
-  Eigen::Vector3d previous_center_ = Eigen::Vector3d::Zero();
-  double previous_range_ = 0;
+  KeyframeHealth previous_;
   double log_shrink_ = 0;  // the CUSUM, in log scale
   double first_timestamp_ = -1;
   std::vector<double> early_ranges_;

@@ -567,7 +567,7 @@ TEST(SimCapture, TheCameraPathWhiteBalancesAndLiftsBlack) {
 // draw_camera_path leaves the other factors as drawn (the sets without it
 // stay reproducible) and keeps inside its documented ranges.
 TEST(SimCapture, TheCameraPathDrawKeepsTheOtherFactors) {
-  int balanced = 0, lifted = 0;
+  int balanced = 0, lifted = 0, offset = 0;
   for (std::uint64_t seed = 1; seed <= 200; ++seed) {
     const CaptureVariation plain = draw_capture_variation(seed);
     CaptureVariation v = plain;
@@ -582,13 +582,38 @@ TEST(SimCapture, TheCameraPathDrawKeepsTheOtherFactors) {
       EXPECT_GE(g, 0.8);
       EXPECT_LE(g, 1.25);
     }
+    EXPECT_TRUE(v.dark_offset == 0.0 || (v.dark_offset >= 0.004 && v.dark_offset <= 0.02)) << v.dark_offset;
     balanced += v.white_balance > 0;
     lifted += v.black_level > 0;
+    offset += v.dark_offset > 0;
   }
   EXPECT_GT(balanced, 70);  // about half of 200 each
   EXPECT_LT(balanced, 130);
   EXPECT_GT(lifted, 70);
   EXPECT_LT(lifted, 130);
+  EXPECT_GT(offset, 95);  // about 60% of 200
+  EXPECT_LT(offset, 145);
+}
+
+// The sensor offset is raised by the gain of a dim frame: on a dark frame it
+// leaves a pedestal that is a large share of the signal (the independent dark
+// clear frames: 6% of full scale, half their mean), on a daylit one a small
+// one, and it never lowers the drawn black level.
+TEST(SimCapture, TheSensorOffsetIsALargerShareOfADimFrame) {
+  CaptureVariation v;
+  v.dark_offset = 0.011;
+  cv::Mat dim(48, 64, CV_8UC3, cv::Scalar::all(16)), bright(48, 64, CV_8UC3, cv::Scalar::all(115));
+  apply_capture(dim, v);
+  apply_capture(bright, v);
+  const double dim_lift = cv::mean(dim)[1] - 16, bright_lift = cv::mean(bright)[1] - 115;
+  EXPECT_NEAR(dim_lift / 255, 0.06, 0.01);            // 0.011 x 0.35 / (16 / 255)
+  EXPECT_GT(dim_lift / cv::mean(dim)[1], 0.4);        // about half of the dim frame's mean
+  EXPECT_LT(bright_lift / cv::mean(bright)[1], 0.03);  // a daylit frame barely moves
+  EXPECT_NEAR(pedestal_for_mean(v, 0.001), 0.088, 1e-9);  // the gain stops at x8
+  v.dark_offset = 0.05;
+  EXPECT_NEAR(pedestal_for_mean(v, 0.01), 0.1, 1e-9);  // and the pedestal at 10%
+  v.black_level = 0.07;
+  EXPECT_NEAR(pedestal_for_mean(v, 0.9), 0.07, 1e-9);
 }
 
 // A wide set with the camera path keeps the wide set's classes and poses,

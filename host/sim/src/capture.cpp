@@ -75,6 +75,15 @@ void draw_camera_path(std::uint64_t seed, CaptureVariation& v) {
   // A lifted black is the camera's as often as the water's: analogue video
   // sits black at 7.5% (setup), and lens flare lifts it evenly.
   v.black_level = r.uniform() < 0.5 ? r.uniform(0.0, 0.075) : 0.0;
+  // A black-level offset or flare is a larger share of a dim frame's signal
+  // (the camera's gain raises it with the signal): drawn last, so that the
+  // draws above keep their values.
+  v.dark_offset = r.uniform() < 0.6 ? r.uniform(0.004, 0.02) : 0.0;
+}
+
+double pedestal_for_mean(const CaptureVariation& v, double mean) {
+  const double gain = std::clamp(0.35 / std::max(mean, 1e-6), 1.0, 8.0);
+  return std::max(v.black_level, std::min(0.1, v.dark_offset * gain));
 }
 
 WaterParams vary_water(const Condition& c, const CaptureVariation& v) {
@@ -121,9 +130,14 @@ void apply_capture(cv::Mat& bgr, const CaptureVariation& v) {
           d[3 * x + c] = cv::saturate_cast<uchar>(255.0 * srgb(s[3 * x + c] * gain[c] * kept));
     }
   }
-  if (v.black_level > 0 || v.vignetting > 0) {
+  if (v.black_level > 0 || v.dark_offset > 0 || v.vignetting > 0) {
     cv::Mat f;
     bgr.convertTo(f, CV_32FC3, 1.0 / 255);
+    double black = v.black_level;
+    if (v.dark_offset > 0) {
+      const cv::Scalar m = cv::mean(f);
+      black = pedestal_for_mean(v, 0.0722 * m[0] + 0.7152 * m[1] + 0.2126 * m[2]);
+    }
     const double cx = 0.5 * (f.cols - 1), cy = 0.5 * (f.rows - 1), r2max = cx * cx + cy * cy;
     for (int y = 0; y < f.rows; ++y) {
       auto* p = f.ptr<cv::Vec3f>(y);
@@ -131,7 +145,7 @@ void apply_capture(cv::Mat& bgr, const CaptureVariation& v) {
         const double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / r2max;
         const float gain = static_cast<float>(1.0 - v.vignetting * r2);
         for (int ch = 0; ch < 3; ++ch)
-          p[x][ch] = static_cast<float>(v.black_level) + static_cast<float>(1.0 - v.black_level) * p[x][ch] * gain;
+          p[x][ch] = static_cast<float>(black) + static_cast<float>(1.0 - black) * p[x][ch] * gain;
       }
     }
     f.convertTo(bgr, CV_8UC3, 255.0);

@@ -33,7 +33,17 @@ struct CaptureVariation {
   // gains (a white-balance preset that does not match the light).
   double white_balance = 0.0;
   double wb_gain[3] = {1.0, 1.0, 1.0};
+  // A sensor's black offset at unit gain (fraction of full scale), raised by
+  // the gain a camera gives a dim frame (its mean brought towards 0.35 of full
+  // scale, x1-8): the pedestal it leaves is a larger share of a dark frame's
+  // signal than of a bright one's. The larger of it and black_level applies.
+  double dark_offset = 0.0;
 };
+
+// The pedestal apply_capture puts on a frame whose mean (encoded, 0-1, before
+// the pedestal) is `mean`: the larger of black_level and dark_offset times the
+// dim frame's gain, at most 10% of full scale.
+double pedestal_for_mean(const CaptureVariation& variation, double mean);
 
 // Draws the factors from ranges wide enough to cover other cameras and lamps
 // (host/sim/README.md, "Classifier sets that carry over").
@@ -41,10 +51,12 @@ CaptureVariation draw_capture_variation(std::uint64_t seed);
 
 // Adds the camera's processing path to a drawn variation: on half of the
 // frames an auto white balance (strength 0.3-1.4), per-channel gains of
-// x0.8-1.25 on all, and on half of the frames a black pedestal of up to 7.5%
-// (analogue video's setup level, lens flare) in place of the black level.
-// Its own random stream, so the other factors stay as draw_capture_variation
-// drew them.
+// x0.8-1.25 on all, on half of the frames a black pedestal of up to 7.5%
+// (analogue video's setup level, lens flare) in place of the black level,
+// and on 60% a sensor black offset of 0.4-2% that the dim frame's gain
+// raises (dark_offset). Its own random stream, so the other factors stay as
+// draw_capture_variation drew them, and the earlier draws of this stream
+// come first, so that a frame without the offset is as it was.
 void draw_camera_path(std::uint64_t seed, CaptureVariation& variation);
 
 // The condition's water parameters with the variation's light, lamp and

@@ -29,10 +29,10 @@ namespace po = boost::program_options;
 
 namespace {
 
-constexpr int kStats = 12;
-const char* const kNames[kStats] = {"mean_luma", "rms_contrast", "block_contrast", "dark_channel", "p1_luma",
-                                    "p50_luma",  "noise",        "b_share",        "g_share",      "r_share",
-                                    "saturation", "blockiness"};
+constexpr int kStats = 14;
+const char* const kNames[kStats] = {"mean_luma",  "rms_contrast", "block_contrast", "dark_channel", "p1_luma",
+                                    "p50_luma",   "noise",        "b_share",        "g_share",      "r_share",
+                                    "saturation", "blockiness",   "floor_slope",    "floor_spread"};
 
 double quantile(std::vector<float> v, double q) {
   if (v.empty()) return 0;
@@ -103,6 +103,23 @@ std::vector<double> measure(const cv::Mat& bgr) {
     }
   }
   s[11] = (on / std::max(1L, n_on)) / std::max(1e-6, off / std::max(1L, n_off));
+  // The floor of the luma (5% quantile) in 32x32 blocks: a veil rises with
+  // range (towards the top of an oblique view) and differs between near and
+  // far blocks, a pedestal lifts every block alike. floor_slope: the top
+  // third's median block floor minus the bottom third's, over the frame's
+  // mean; floor_spread: the blocks' 90th minus 10th percentile floor, over
+  // the mean.
+  std::vector<float> top, bottom, all;
+  for (int y = 0; y + 32 <= g.rows; y += 32)
+    for (int x = 0; x + 32 <= g.cols; x += 32) {
+      const float f = static_cast<float>(quantile(values(g(cv::Rect(x, y, 32, 32)).clone()), 0.05));
+      all.push_back(f);
+      if (y + 32 <= g.rows / 3) top.push_back(f);
+      if (y >= 2 * g.rows / 3) bottom.push_back(f);
+    }
+  const double norm = std::max(1.0, mean[0]);
+  s[12] = (quantile(top, 0.5) - quantile(bottom, 0.5)) / norm;
+  s[13] = (quantile(all, 0.9) - quantile(all, 0.1)) / norm;
   return s;
 }
 

@@ -33,6 +33,7 @@ if(TARGET aie_camera)
     src/module/loop_detector.cpp
     src/module/loop_correction.cpp
     src/module/loop_closing.cpp
+    src/module/map_merge.cpp
     src/module/map_health.cpp
     src/log.cpp
     src/system.cpp)

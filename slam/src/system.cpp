@@ -124,7 +124,10 @@ struct System::Impl {
         local_mapping(config, atlas, times, database.get(), vocabulary.get()),
         tracking(config, atlas, local_mapping, cam.fps, times, relocalizer.get()),
         loop_closing(config.loop_closing && database
-                         ? std::make_unique<LoopClosing>(config, times, *database, local_mapping)
+                         ? std::make_unique<LoopClosing>(
+                               config, times, *database, local_mapping, atlas,
+                               [this](const std::shared_ptr<Map>& from, const std::shared_ptr<Map>& into, double scale)
+                                   AIE_REQUIRES(map_data) { tracking.map_merged(from, into, scale); })
                          : nullptr) {
     if (loop_closing)
       local_mapping.set_keyframe_listener([this](const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& kf) {
@@ -290,8 +293,12 @@ Stats System::stats() const {
   if (impl_->loop_closing) {
     st.loops = impl_->loop_closing->loops();
     st.loops_refused = impl_->loop_closing->refused();
+    st.merges = impl_->loop_closing->merges();
+    st.merges_refused = impl_->loop_closing->merges_refused();
   }
-  for (const char* step : {"loop_detect", "loop_correct"})
+  // Maps created: a merge removes one from the atlas.
+  st.maps += static_cast<int>(st.merges.size());
+  for (const char* step : {"loop_detect", "loop_correct", "merge_detect", "merge_correct"})
     if (auto it = st.step_times_ms.find(step); it != st.step_times_ms.end()) st.loop_closing_s += it->second.first / 1000.0;
   st.keyframes_loaded = impl_->keyframes_loaded;
   if (auto it = st.step_times_ms.find(kWaitForMappingStep); it != st.step_times_ms.end())

@@ -257,6 +257,26 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("loop_events", loops)
       .add("loops_refused", stats.loops_refused)
       .add("loop_closing_s", stats.loop_closing_s);
+  // Maps merged into the active one (docs/design/0021-map-merging.md).
+  std::vector<std::string> merges;
+  for (const auto& g : stats.merges) {
+    JsonObject e;
+    e.add("timestamp", g.timestamp)
+        .add("keyframe_id", static_cast<unsigned long long>(g.keyframe_id))
+        .add("merge_keyframe_id", static_cast<unsigned long long>(g.merge_keyframe_id))
+        .add("map_id", static_cast<unsigned long long>(g.map_id))
+        .add("merged_map_id", static_cast<unsigned long long>(g.merged_map_id))
+        .add("inliers", g.inliers)
+        .add("matches", g.matches)
+        .add("scale", g.scale)
+        .add("keyframes_moved", g.keyframes_moved)
+        .add("points_fused", g.points_fused);
+    merges.push_back(e.str());
+  }
+  m.add("map_merging", cfg.map_merging && cfg.loop_closing)
+      .add("merges", static_cast<unsigned long>(stats.merges.size()))
+      .add("merge_events", merges)
+      .add("merges_refused", stats.merges_refused);
   // Map files (slam/io/README.md).
   m.add("load_map", o.load_map).add("save_map", o.save_map).add("localisation_only", cfg.localisation_only);
   m.add("keyframes_loaded", sum.keyframes_loaded);

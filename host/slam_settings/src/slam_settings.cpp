@@ -70,6 +70,7 @@ const Key kKeys[] = {
     {"relocalisation_min_inliers", &Config::relocalisation_min_inliers, 10, 100000},
     {"vocabulary", &Config::vocabulary},
     {"loop_closing", &Config::loop_closing},
+    {"map_merging", &Config::map_merging},
     {"detect_map_collapse", &Config::detect_map_collapse},
     {"live_camera", &Config::wait_for_local_mapping, -kAny, kAny, true},
     {"threaded_mapping", &Config::threaded},

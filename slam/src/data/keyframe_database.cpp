@@ -96,6 +96,19 @@ std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::loop_candidates(
       min_score));
 }
 
+std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::merge_candidates(uint64_t map_id,
+                                                                           const aie::place::BowVector& bow,
+                                                                           double min_score) const {
+  return best_of_covisible_groups(
+      score_shared_words(bow, [&](const Entry& e) { return e.map->id != map_id; }, min_score));
+}
+
+void KeyFrameDatabase::reassign(uint64_t from_map_id, const std::shared_ptr<Map>& into) {
+  MutexLock lock(mutex_);
+  for (auto& [id, e] : entries_)
+    if (e.map->id == from_map_id) e.map = into;
+}
+
 std::vector<KeyFrameDatabase::Candidate> KeyFrameDatabase::best_of_covisible_groups(
     std::vector<Candidate> scored) const {
   if (scored.empty()) return {};

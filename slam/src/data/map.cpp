@@ -94,6 +94,15 @@ void Map::erase_keyframe(KeyFrame* keyframe) {
   if (keyframes_.erase(keyframe->id)) ++keyframes_culled;
 }
 
+void Map::take_all(Map& from) {
+  for (const auto& [kid, kf] : from.keyframes_) keyframes_[kid] = kf;
+  for (const auto& [pid, mp] : from.points_) points_[pid] = mp;
+  keyframes_culled += from.keyframes_culled;
+  points_culled += from.points_culled;
+  from.keyframes_.clear();
+  from.points_.clear();
+}
+
 void Map::clear() {
   coarse_start = false;
   for (auto& [kid, kf] : keyframes_) {
@@ -127,6 +136,11 @@ std::shared_ptr<Map> Atlas::active_map() const {
 void Atlas::set_active(const std::shared_ptr<Map>& map) {
   MutexLock lock(mutex_);
   active_ = map;
+}
+
+void Atlas::remove_map(const std::shared_ptr<Map>& map) {
+  MutexLock lock(mutex_);
+  maps_.erase(std::remove(maps_.begin(), maps_.end(), map), maps_.end());
 }
 
 std::vector<std::shared_ptr<Map>> Atlas::maps() const {

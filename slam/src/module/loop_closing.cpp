@@ -3,25 +3,32 @@
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/map_merge.hpp"
 
 namespace aie::slam {
 
 namespace {
 
-LoopDetectorParams detector_params(const Config& config) {
+LoopDetectorParams detector_params(const Config& config, bool other_maps) {
   LoopDetectorParams p;
   p.seed = config.seed;
+  p.other_maps = other_maps;
   return p;
 }
 
 }  // namespace
 
-LoopClosing::LoopClosing(const Config& config, StepTimes& times, const KeyFrameDatabase& database,
-                         LocalMapping& local_mapping)
+LoopClosing::LoopClosing(const Config& config, StepTimes& times, KeyFrameDatabase& database,
+                         LocalMapping& local_mapping, Atlas& atlas, MergeListener merge_listener)
     : config_(config),
       times_(times),
       local_mapping_(local_mapping),
-      detector_(database, detector_params(config), times),
+      database_(database),
+      atlas_(atlas),
+      merge_listener_(std::move(merge_listener)),
+      detector_(database, detector_params(config, false), times),
+      merge_detector_(database, detector_params(config, true), times),
+      merging_(config.map_merging),
       threaded_(config.threaded && !config.deterministic) {}
 
 LoopClosing::~LoopClosing() { stop(); }
@@ -74,7 +81,17 @@ std::vector<LoopClosure> LoopClosing::loops() const {
   return loops_;
 }
 
-void LoopClosing::process(const Job& job) {
+std::vector<MapMerge> LoopClosing::merges() const {
+  MutexLock lock(loops_mutex_);
+  return merges_;
+}
+
+void LoopClosing::process(const Job& queued) {
+  Job job = queued;
+  // Its map merged into another since it was queued: the keyframe is there now.
+  for (auto it = merged_into_.find(job.map->id); it != merged_into_.end(); it = merged_into_.find(job.map->id))
+    job.map = it->second;
+  if (merging_ && atlas_.map_count() > 1 && try_merge(job)) return;
   std::optional<LoopMatch> loop;
   {
     ScopedStep step(times_, "loop_detect");
@@ -115,6 +132,72 @@ void LoopClosing::process(const Job& job) {
   detector_.loop_closed(job.keyframe->id);
   MutexLock lock(loops_mutex_);
   loops_.push_back(closure);
+}
+
+bool LoopClosing::try_merge(const Job& job) {
+  std::optional<LoopMatch> match;
+  {
+    ScopedStep step(times_, "merge_detect");
+    match = merge_detector_.detect(job.map, job.keyframe);
+  }
+  const LoopDetection& d = merge_detector_.last();
+  if (d.candidates > 0 && log::enabled(log::Level::debug))
+    log::writef(log::Level::debug, "merge query kf %llu: %d candidates, %d consistent, best Sim(3) %d inliers%s",
+                static_cast<unsigned long long>(job.keyframe->id), d.candidates, d.consistent, d.best_sim3_inliers,
+                d.refused_as_implausible ? ", refused by the motion check" : "");
+  if (d.refused_as_implausible) ++merges_refused_;
+  if (!match) return false;
+  const std::shared_ptr<Map>& other = match->loop_map;
+  // Only into the map tracking is in: the other map's keyframes are moved,
+  // and tracking must not be in them.
+  if (!other || other == job.map || atlas_.active_map() != job.map) return false;
+  ScopedStep step(times_, "merge_correct");
+  // As for a loop: local mapping stops between two keyframes, so no BA copied
+  // out before the merge writes the old poses back.
+  local_mapping_.pause();
+  MapMerge merge;
+  bool merged = false;
+  {
+    MapPairLock both(job.map->mutex, job.map->id, other->mutex, other->id);
+    if (!job.keyframe->bad && !match->loop_keyframe->bad && atlas_.active_map() == job.map) {
+      LoopEdges& edges = loop_edges_[job.map->id];
+      if (auto it = loop_edges_.find(other->id); it != loop_edges_.end()) {
+        edges.insert(it->second.begin(), it->second.end());
+        loop_edges_.erase(it);
+      }
+      const MapMergeResult r = merge_maps(*job.map, *other, *job.keyframe, *match, edges);
+      database_.reassign(other->id, job.map);
+      if (merge_listener_) merge_listener_(other, job.map, r.scale);
+      atlas_.remove_map(other);
+      merged_into_[other->id] = job.map;
+      merged = true;
+      merge.timestamp = job.keyframe->timestamp;
+      merge.keyframe_id = job.keyframe->id;
+      merge.merge_keyframe_id = match->loop_keyframe->id;
+      merge.map_id = job.map->id;
+      merge.merged_map_id = other->id;
+      merge.inliers = match->sim3_inliers;
+      merge.matches = match->matches_total;
+      merge.scale = r.scale;
+      merge.keyframes_moved = r.keyframes_moved;
+      merge.points_fused = r.points_fused;
+      log::writef(log::Level::info,
+                  "maps merged: keyframe %llu (map %llu) with %llu (map %llu), %d Sim(3) inliers, %d matches, scale "
+                  "%.3f, %d keyframes and %d points moved, %d points fused, %d keyframes welded",
+                  static_cast<unsigned long long>(merge.keyframe_id), static_cast<unsigned long long>(merge.map_id),
+                  static_cast<unsigned long long>(merge.merge_keyframe_id),
+                  static_cast<unsigned long long>(merge.merged_map_id), merge.inliers, merge.matches, merge.scale,
+                  r.keyframes_moved, r.points_moved, r.points_fused, r.welded_keyframes);
+    }
+  }
+  local_mapping_.resume();
+  if (!merged) return false;
+  // The seam is fresh: neither a loop nor another merge at the next keyframes.
+  detector_.loop_closed(job.keyframe->id);
+  merge_detector_.loop_closed(job.keyframe->id);
+  MutexLock lock(loops_mutex_);
+  merges_.push_back(merge);
+  return true;
 }
 
 }  // namespace aie::slam

@@ -10,16 +10,16 @@
 
 namespace aie::slam {
 
+std::pair<uint64_t, uint64_t> edge_key(uint64_t a, uint64_t b) { return a < b ? std::make_pair(a, b) : std::make_pair(b, a); }
+
 namespace {
 
 // ORB-SLAM's fusion window for the loop's points (px at level 0).
 constexpr double kLoopFuseRadiusPx = 4.0;
 
-std::pair<uint64_t, uint64_t> edge_key(uint64_t a, uint64_t b) { return a < b ? std::make_pair(a, b) : std::make_pair(b, a); }
+}  // namespace
 
-// The keypoints of the current keyframe take the loop's points they were
-// matched to: a point of its own is replaced, a free keypoint observes it.
-int take_matched_points(Map& map, KeyFrame& current, const LoopMatch& loop) AIE_REQUIRES(map_data) {
+int take_matched_points(Map& map, KeyFrame& current, const LoopMatch& loop) {
   int n = 0;
   for (size_t i = 0; i < loop.matches.size() && i < current.map_points.size(); ++i) {
     const std::shared_ptr<MapPoint>& loop_point = loop.matches[i];
@@ -40,15 +40,11 @@ int take_matched_points(Map& map, KeyFrame& current, const LoopMatch& loop) AIE_
   return n;
 }
 
-// The essential graph of `map` with its vertices at `initial` (the corrected
-// poses where the loop moved a keyframe); its edges measured before the
-// correction (`before`), except the new loop links, measured after it.
-// Optimises it and moves every keyframe and point. Returns false when Ceres failed.
-bool optimize_essential_graph(Map& map, const KeyFrame& loop_keyframe, const KeyFrame& current,
-                              const std::unordered_map<uint64_t, Sim3>& before,
+bool optimize_essential_graph(Map& map, const std::unordered_set<uint64_t>& fixed, const KeyFrame& loop_keyframe,
+                              const KeyFrame& current, const std::unordered_map<uint64_t, Sim3>& before,
                               const std::unordered_map<uint64_t, Sim3>& corrected,
                               const std::map<uint64_t, std::set<uint64_t>>& new_links, const LoopEdges& loop_edges,
-                              const std::unordered_map<MapPoint*, uint64_t>& corrected_by) AIE_REQUIRES(map_data) {
+                              const std::unordered_map<MapPoint*, uint64_t>& corrected_by) {
   PoseGraph graph;
   std::unordered_map<uint64_t, int> vertex;
   std::vector<KeyFrame*> keyframes;
@@ -60,7 +56,7 @@ bool optimize_essential_graph(Map& map, const KeyFrame& loop_keyframe, const Key
     auto c = corrected.find(id);
     PoseGraph::Vertex v;
     v.S_cw = c != corrected.end() ? c->second : Sim3(kf->T_cw);
-    v.fixed = id == loop_keyframe.id;
+    v.fixed = fixed.count(id) > 0;
     graph.vertices.push_back(v);
     auto b = before.find(id);
     measured_from.push_back(b != before.end() ? b->second : Sim3(kf->T_cw));
@@ -116,8 +112,6 @@ bool optimize_essential_graph(Map& map, const KeyFrame& loop_keyframe, const Key
   return true;
 }
 
-}  // namespace
-
 LoopCorrection correct_loop(Map& map, KeyFrame& current, const LoopMatch& loop, LoopEdges& loop_edges) {
   LoopCorrection result;
   KeyFrame& loop_kf = *loop.loop_keyframe;
@@ -170,7 +164,7 @@ LoopCorrection correct_loop(Map& map, KeyFrame& current, const LoopMatch& loop, 
   for (const auto& [id, links] : new_links) result.new_loop_edges += static_cast<int>(links.size());
   // 4. The essential graph spreads the correction over the whole loop.
   result.pose_graph_converged =
-      optimize_essential_graph(map, loop_kf, current, before, corrected, new_links, loop_edges, corrected_by);
+      optimize_essential_graph(map, {loop_kf.id}, loop_kf, current, before, corrected, new_links, loop_edges, corrected_by);
   loop_edges.insert(edge_key(current.id, loop_kf.id));
   return result;
 }

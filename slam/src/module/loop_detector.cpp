@@ -89,24 +89,72 @@ std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
     }
   }
   const std::vector<KeyFrameDatabase::Candidate> candidates =
-      database_.loop_candidates(map->id, keyframe->id, words->bow, excluded, min_score);
+      params_.other_maps ? database_.merge_candidates(map->id, words->bow, min_score)
+                         : database_.loop_candidates(map->id, keyframe->id, words->bow, excluded, min_score);
   last_.candidates = static_cast<int>(candidates.size());
-  MapLock lock(map->mutex);
+  std::vector<CandidateGroup> candidate_groups;
+  if (!params_.other_maps) {
+    MapLock lock(map->mutex);
+    if (candidates.empty()) {
+      groups_.clear();
+      return std::nullopt;
+    }
+    for (const KeyFrameDatabase::Candidate& c : candidates) add_group(c, candidate_groups);
+    const std::vector<const KeyFrameDatabase::Candidate*> consistent = consistent_candidates(candidate_groups);
+    if (keyframe->bad) return std::nullopt;
+    ScopedStep step(times_, "loop_sim3");
+    for (const KeyFrameDatabase::Candidate* candidate : consistent) {
+      std::optional<LoopMatch> match = match_candidate(*map, *map, *keyframe, *candidate->keyframe);
+      if (match) {
+        match->loop_map = candidate->map;
+        return match;
+      }
+    }
+    return std::nullopt;
+  }
+  // Merge mode: each candidate's group under its own map's mutex, then the
+  // Sim(3) with both maps held.
   if (candidates.empty()) {
     groups_.clear();
     return std::nullopt;
   }
+  for (const KeyFrameDatabase::Candidate& c : candidates) {
+    MapLock lock(c.map->mutex);
+    add_group(c, candidate_groups);
+  }
+  const std::vector<const KeyFrameDatabase::Candidate*> consistent = consistent_candidates(candidate_groups);
+  ScopedStep step(times_, "loop_sim3");
+  for (const KeyFrameDatabase::Candidate* candidate : consistent) {
+    MapPairLock both(map->mutex, map->id, candidate->map->mutex, candidate->map->id);
+    if (keyframe->bad) return std::nullopt;
+    std::optional<LoopMatch> match = match_candidate(*map, *candidate->map, *keyframe, *candidate->keyframe);
+    if (match) {
+      match->loop_map = candidate->map;
+      return match;
+    }
+  }
+  return std::nullopt;
+}
+
+void LoopDetector::add_group(const KeyFrameDatabase::Candidate& c, std::vector<CandidateGroup>& out) const {
+  if (c.keyframe->bad || (params_.other_maps && c.map->collapsed)) return;
+  CandidateGroup cg;
+  cg.candidate = &c;
+  cg.group.keyframes.insert(c.keyframe->id);
+  for (KeyFrame* nb : c.keyframe->best_covisibles(-1)) cg.group.keyframes.insert(nb->id);
+  out.push_back(std::move(cg));
+}
+
+std::vector<const KeyFrameDatabase::Candidate*> LoopDetector::consistent_candidates(
+    const std::vector<CandidateGroup>& candidate_groups) {
   // Consistency: a candidate's group (it and its neighbours) must share a
   // keyframe with a group of the previous keyframe's candidates, for
   // params_.consistency keyframes in a row.
   std::vector<Group> groups;
   std::vector<bool> continued(groups_.size(), false);
-  std::vector<std::shared_ptr<KeyFrame>> consistent;
-  for (const KeyFrameDatabase::Candidate& c : candidates) {
-    if (c.keyframe->bad) continue;
-    Group group;
-    group.keyframes.insert(c.keyframe->id);
-    for (KeyFrame* nb : c.keyframe->best_covisibles(-1)) group.keyframes.insert(nb->id);
+  std::vector<const KeyFrameDatabase::Candidate*> consistent;
+  for (const CandidateGroup& cg : candidate_groups) {
+    const Group& group = cg.group;
     bool enough = false, continues_any = false;
     for (size_t g = 0; g < groups_.size(); ++g) {
       const bool shares = std::any_of(group.keyframes.begin(), group.keyframes.end(),
@@ -119,7 +167,7 @@ std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
         continued[g] = true;
       }
       if (consistency >= params_.consistency && !enough) {
-        consistent.push_back(c.keyframe);
+        consistent.push_back(cg.candidate);
         enough = true;
       }
     }
@@ -127,16 +175,11 @@ std::optional<LoopMatch> LoopDetector::detect(const std::shared_ptr<Map>& map,
   }
   groups_ = std::move(groups);
   last_.consistent = static_cast<int>(consistent.size());
-  if (keyframe->bad) return std::nullopt;
-  ScopedStep step(times_, "loop_sim3");
-  for (const auto& candidate : consistent) {
-    std::optional<LoopMatch> match = match_candidate(*map, *keyframe, *candidate);
-    if (match) return match;
-  }
-  return std::nullopt;
+  return consistent;
 }
 
-std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, KeyFrame& current, KeyFrame& candidate) {
+std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, const Map& candidate_map, KeyFrame& current,
+                                                       KeyFrame& candidate) {
   if (candidate.bad || !candidate.words || !candidate.features) return std::nullopt;
   // Bag-of-words matches of the current keyframe's points with those of the
   // candidate and its best neighbours (ORB-SLAM3's covisibility window): in
@@ -200,11 +243,58 @@ std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, KeyFrame&
                 static_cast<unsigned long long>(candidate.id), static_cast<unsigned long long>(current.id), inliers,
                 loop.matches_total, loop.S_cw.s);
   if (loop.matches_total < params_.min_matches) return std::nullopt;
-  if (!plausible(map, current, candidate, loop.S_cw)) {
+  if (params_.other_maps ? !continuous(map, candidate_map, current, loop.S_cw)
+                         : !plausible(map, current, candidate, loop.S_cw)) {
     last_.refused_as_implausible = true;
     return std::nullopt;
   }
   return loop;
+}
+
+bool LoopDetector::continuous(const Map& active, const Map& other, const KeyFrame& current, const Sim3& S_cw) const {
+  const Sim3 S_ao = Sim3(current.T_cw).inverse() * S_cw;
+  struct Stop {
+    double t;
+    Eigen::Vector3d center;  // in the merged (active map's) frame
+    int side;                // 0: active, 1: other
+  };
+  std::vector<Stop> stops;
+  for (const auto& [id, kf] : active.keyframes())
+    if (!kf->bad) stops.push_back({kf->timestamp, kf->camera_center(), 0});
+  for (const auto& [id, kf] : other.keyframes())
+    if (!kf->bad) stops.push_back({kf->timestamp, S_ao * kf->camera_center(), 1});
+  std::stable_sort(stops.begin(), stops.end(), [](const Stop& a, const Stop& b) { return a.t < b.t; });
+  // Each map's median speed between its consecutive keyframes.
+  double median_speed[2] = {0, 0};
+  for (int side = 0; side < 2; ++side) {
+    std::vector<double> speeds;
+    const Stop* previous = nullptr;
+    for (const Stop& s : stops) {
+      if (s.side != side) continue;
+      if (previous && s.t > previous->t) speeds.push_back((s.center - previous->center).norm() / (s.t - previous->t));
+      previous = &s;
+    }
+    if (speeds.empty()) continue;
+    std::nth_element(speeds.begin(), speeds.begin() + speeds.size() / 2, speeds.end());
+    median_speed[side] = speeds[speeds.size() / 2];
+  }
+  const double faster = std::max(median_speed[0], median_speed[1]);
+  const double slower = std::min(median_speed[0], median_speed[1]);
+  const bool speeds_agree = slower > 0 ? faster / slower <= params_.max_speed_ratio : true;
+  // Every hand-over in time between the maps.
+  const double margin = params_.min_shift_depths * current.median_depth();
+  double worst = 0;  // the largest step over what it may be
+  for (size_t k = 1; k < stops.size(); ++k) {
+    if (stops[k].side == stops[k - 1].side) continue;
+    const double step = (stops[k].center - stops[k - 1].center).norm();
+    const double allowed = params_.max_gap_speed_factor * faster * (stops[k].t - stops[k - 1].t) + margin;
+    worst = std::max(worst, step / allowed);
+  }
+  if (log::enabled(log::Level::debug))
+    log::writef(log::Level::debug,
+                "merge kf %llu: median speeds %.3f (active) and %.3f (other), worst hand-over %.2f of its bound",
+                static_cast<unsigned long long>(current.id), median_speed[0], median_speed[1], worst);
+  return speeds_agree && worst <= 1.0;
 }
 
 bool LoopDetector::plausible(const Map& map, const KeyFrame& current, const KeyFrame& loop, const Sim3& S_cw) const {

@@ -7,6 +7,7 @@
 #include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
+#include "aie/slam/module/map_merge.hpp"
 #include "aie/slam/module/relocalizer.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 
@@ -180,6 +181,8 @@ bool Tracking::relocalize(Frame& frame, TrackResult& result) {
   for (const KeyFrameDatabase::Candidate& candidate : candidates) {
     if (collapsed_maps_.count(candidate.map->id)) continue;  // its recent keyframes are wrong
     MapLock lock(candidate.map->mutex);
+    // Merged into another map since the query (loop thread): it is empty now.
+    if (!candidate.map->keyframe(candidate.keyframe->id)) continue;
     const Relocalizer::Attempt attempt = relocalizer_->try_candidate(frame, candidate);
     if (log::enabled(log::Level::debug))
       log::writef(log::Level::debug, "relocalisation frame %llu, keyframe %llu of map %llu (score %.3f): %d BoW matches, %d PnP inliers, %d after the search%s",
@@ -586,6 +589,7 @@ void Tracking::leave_collapsed_map(const Frame& frame, const CollapseVerdict& ve
               static_cast<unsigned long long>(map_id), static_cast<unsigned long long>(frame.id), c.reason.c_str(),
               verdict.unexplained, c.depth_ratio);
   collapsed_maps_.insert(map_id);
+  atlas_.active_map()->collapsed = true;
   health_.erase(map_id);
   // As after a loss, relocalisation into another (sound) map comes first.
   lost_once_ = true;
@@ -593,6 +597,10 @@ void Tracking::leave_collapsed_map(const Frame& frame, const CollapseVerdict& ve
   lost_timestamp_ = frame.timestamp;
   lost_map_id_ = map_id;
   start_new_map();
+}
+
+void Tracking::map_merged(const std::shared_ptr<Map>& from, const std::shared_ptr<Map>& into, double scale) {
+  rescale_culled_chain(recorder_.reassign_map(from, into, scale), scale);
 }
 
 }  // namespace aie::slam

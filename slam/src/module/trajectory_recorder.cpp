@@ -39,6 +39,20 @@ void TrajectoryRecorder::set_tracked(size_t record, std::shared_ptr<Map> map, st
   if (posed_after_init) ++stats_.frames_posed_after_init;
 }
 
+std::vector<std::shared_ptr<KeyFrame>> TrajectoryRecorder::reassign_map(const std::shared_ptr<Map>& from,
+                                                                        const std::shared_ptr<Map>& into,
+                                                                        double scale) {
+  std::vector<std::shared_ptr<KeyFrame>> references;
+  MutexLock lock(mutex_);
+  for (FrameRecord& r : records_) {
+    if (!r.tracked || r.map != from) continue;
+    r.map = into;
+    r.T_c_ref.translation() *= scale;
+    if (r.reference) references.push_back(r.reference);
+  }
+  return references;
+}
+
 void TrajectoryRecorder::count_frame(double timestamp, TrackingState before, TrackingState after, int maps) {
   MutexLock lock(mutex_);
   const double dt = last_counted_timestamp_ ? timestamp - *last_counted_timestamp_ : 0.0;

@@ -266,19 +266,21 @@ int optimize_pose(Frame& frame) {
 }
 
 void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window) {
+  std::vector<KeyFrame*> local = {&keyframe};
+  for (KeyFrame* kf : keyframe.best_covisibles(window)) local.push_back(kf);
+  collect_keyframes(map, local, mark);
+}
+
+void BundleAdjuster::collect_keyframes(const Map& map, const std::vector<KeyFrame*>& local, uint64_t mark) {
   poses_.clear();
   points_.clear();
   observations_.clear();
-  fx_ = keyframe.camera->fx;
-  fy_ = keyframe.camera->fy;
-  cx_ = keyframe.camera->cx;
-  cy_ = keyframe.camera->cy;
-  std::vector<KeyFrame*> local = {&keyframe};
-  keyframe.marked_for_local_ba = mark;
-  for (KeyFrame* kf : keyframe.best_covisibles(window)) {
-    kf->marked_for_local_ba = mark;
-    local.push_back(kf);
-  }
+  if (local.empty()) return;
+  fx_ = local.front()->camera->fx;
+  fy_ = local.front()->camera->fy;
+  cx_ = local.front()->camera->cx;
+  cy_ = local.front()->camera->cy;
+  for (KeyFrame* kf : local) kf->marked_for_local_ba = mark;
   std::map<uint64_t, int> point_index;
   for (KeyFrame* kf : local) {
     poses_.push_back({kf->shared_from_this(), {}, kf->id == map.origin_keyframe_id});

@@ -94,6 +94,15 @@ struct Config {
   // (the same vocabulary); a loop found is corrected by a Sim(3) and an
   // essential-graph optimisation. false: no loop closing.
   bool loop_closing = true;
+  // With loop closing on: each keyframe is also matched against the keyframes
+  // of the atlas's other maps (the same checks as a loop's but the drift
+  // bound, and the camera's motion continuous across the maps); one
+  // recognised there is merged into the active map by a Sim(3), a welding BA
+  // and an essential-graph optimisation, so a map split by a tracking loss
+  // becomes one again (docs/design/0021-map-merging.md). Off by default: in
+  // a corridor of look-alike places it merges two maps that share no place,
+  // which nothing but the drift bound of a loop could tell apart.
+  bool map_merging = false;
   // Localisation only (ORB-SLAM3's mode, for a loaded atlas: System::adopt_atlas):
   // no keyframe is made, so local mapping has nothing to do, a lost camera
   // relocalises for as long as it takes instead of starting a new map, and

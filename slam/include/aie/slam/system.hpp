@@ -61,6 +61,20 @@ struct LoopClosure {
   int points_fused = 0;  // duplicated points merged
 };
 
+// One map merged into the active one (Config::map_merging).
+struct MapMerge {
+  double timestamp = 0;            // of the keyframe that recognised the other map
+  uint64_t keyframe_id = 0;        // that keyframe (of the active map)
+  uint64_t merge_keyframe_id = 0;  // the other map's keyframe it matched
+  uint64_t map_id = 0;             // the map kept: the active one
+  uint64_t merged_map_id = 0;      // the map moved into it (gone since)
+  int inliers = 0;                 // Sim(3) inliers after the refinement
+  int matches = 0;                 // matches with the points around the matched keyframe
+  double scale = 1;                // of the similarity from the merged map's frame into the kept one's
+  int keyframes_moved = 0;         // the merged map's keyframes
+  int points_fused = 0;            // duplicated points merged at the seam
+};
+
 struct Stats {
   int frames = 0;
   int frames_tracked = 0;  // frames with state Ok
@@ -69,7 +83,7 @@ struct Stats {
   int frames_posed_after_init = 0;  // of frames_tracked: posed once the map existed (Config::pose_frames_before_init)
   int keyframes = 0;   // alive keyframes over all maps
   int map_points = 0;  // alive map points over all maps
-  int maps = 0;        // maps created (a new one after every loss)
+  int maps = 0;        // maps created (a new one after every loss; a merge does not lower it)
   int keyframes_culled = 0;
   int map_points_culled = 0;
   int local_ba_aborted = 0;  // local BAs cut short for a waiting keyframe (threaded mode)
@@ -85,8 +99,10 @@ struct Stats {
   int relocalisation_attempts = 0;  // frames that queried the keyframe database
   int keyframes_indexed = 0;        // keyframes in the keyframe database (every map)
   std::vector<LoopClosure> loops;   // every loop closed, in order
+  std::vector<MapMerge> merges;     // every map merged, in order (maps - merges: the maps left)
+  int merges_refused = 0;           // merges whose geometry held but whose motion across the maps did not
   std::vector<MapCollapse> collapses;  // every map left as collapsing, in order
-  double loop_closing_s = 0;        // wall time in the loop-closing module (detection and correction)
+  double loop_closing_s = 0;        // wall time in the loop-closing module (detection and correction, merges too)
   int loops_refused = 0;            // loops whose geometry held but whose correction drift could not explain
   int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
 };

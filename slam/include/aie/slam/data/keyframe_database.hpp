@@ -67,6 +67,15 @@ class KeyFrameDatabase {
                                          const std::unordered_set<uint64_t>& excluded, double min_score) const
       AIE_EXCLUDES(mutex_, map_data);
 
+  // Map merging's query: the same scoring and grouping over the keyframes of
+  // every map but `map_id` (the query's), leaving out every keyframe scoring
+  // below `min_score`. Takes those maps' mutexes, so the caller must hold none.
+  std::vector<Candidate> merge_candidates(uint64_t map_id, const aie::place::BowVector& bow, double min_score) const
+      AIE_EXCLUDES(mutex_, map_data);
+
+  // The keyframes of map `from_map_id` are now `into`'s (a merge).
+  void reassign(uint64_t from_map_id, const std::shared_ptr<Map>& into) AIE_EXCLUDES(mutex_);
+
  private:
   struct Entry {
     std::shared_ptr<Map> map;

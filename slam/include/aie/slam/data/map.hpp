@@ -26,6 +26,9 @@ class Map {
   // not match two frames, so its corners are noise here and the coarse
   // levels carry the map (Config::coarse_start_parallax_power).
   bool coarse_start AIE_GUARDED_BY(map_data) = false;
+  // Tracking left it as collapsing (Config::detect_map_collapse): its recent
+  // keyframes are wrong, so it is no target for relocalisation or a merge.
+  std::atomic<bool> collapsed{false};
 
   void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe) AIE_REQUIRES(map_data);
   void add_point(const std::shared_ptr<MapPoint>& point) AIE_REQUIRES(map_data);
@@ -40,6 +43,11 @@ class Map {
   void erase_observation(KeyFrame* keyframe, int index) AIE_REQUIRES(map_data);
   // Puts `keep` in every slot of `drop` and erases `drop`.
   void replace_point(MapPoint* drop, const std::shared_ptr<MapPoint>& keep) AIE_REQUIRES(map_data);
+
+  // Takes every keyframe and point of `from` (a merge: the caller has moved
+  // them into this map's frame and holds both maps' mutexes); `from` is left
+  // empty. This map's origin keyframe stays the origin.
+  void take_all(Map& from) AIE_REQUIRES(map_data);
 
   // Drops everything (a failed initialisation).
   void clear() AIE_REQUIRES(map_data);
@@ -66,6 +74,8 @@ class Atlas {
   std::shared_ptr<Map> active_map() const AIE_EXCLUDES(mutex_);
   // Makes an existing map the active one again (relocalised into it).
   void set_active(const std::shared_ptr<Map>& map) AIE_EXCLUDES(mutex_);
+  // Drops a map merged into another (it is empty by then).
+  void remove_map(const std::shared_ptr<Map>& map) AIE_EXCLUDES(mutex_);
   // A copy, in the order of creation.
   std::vector<std::shared_ptr<Map>> maps() const AIE_EXCLUDES(mutex_);
   size_t map_count() const AIE_EXCLUDES(mutex_);

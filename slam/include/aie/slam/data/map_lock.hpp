@@ -7,6 +7,7 @@
 // rule (each step works on the one map it locked).
 #pragma once
 
+#include <cstdint>
 #include <mutex>
 
 #include "aie/slam/thread_annotations.hpp"
@@ -51,6 +52,29 @@ class AIE_SCOPED_CAPABILITY MapLock {
  private:
   MapMutex& mutex_;
   bool held_ = true;
+};
+
+// Holds two maps' mutexes for a scope (map merging, the one place that
+// touches two maps at once), always taken in the order of the maps' ids so
+// that two such scopes cannot deadlock; the analysis sees one map_data role.
+class AIE_SCOPED_CAPABILITY MapPairLock {
+ public:
+  MapPairLock(MapMutex& first, uint64_t first_id, MapMutex& second, uint64_t second_id) AIE_ACQUIRE(map_data)
+      AIE_NO_THREAD_SAFETY_ANALYSIS : a_(first_id <= second_id ? first : second),
+                                      b_(first_id <= second_id ? second : first) {
+    a_.lock();
+    if (&b_ != &a_) b_.lock();
+  }
+  ~MapPairLock() AIE_RELEASE() AIE_NO_THREAD_SAFETY_ANALYSIS {
+    if (&b_ != &a_) b_.unlock();
+    a_.unlock();
+  }
+  MapPairLock(const MapPairLock&) = delete;
+  MapPairLock& operator=(const MapPairLock&) = delete;
+
+ private:
+  MapMutex& a_;
+  MapMutex& b_;
 };
 
 }  // namespace aie::slam

@@ -1,6 +1,8 @@
 // Loop closing, the third thread (ORB-SLAM's LoopClosing): local mapping
-// hands it every keyframe it has processed; it looks for a loop in the
-// keyframe's map (LoopDetector) and corrects it (correct_loop) with local
+// hands it every keyframe it has processed; it looks for a place of another
+// map of the atlas (LoopDetector in merge mode) and merges that map into the
+// keyframe's (merge_maps), or else for a loop in the keyframe's map
+// (LoopDetector) and corrects it (correct_loop), either with local
 // mapping stopped between keyframes and the map's mutex held, so that no BA
 // copied out before the correction writes stale poses back and tracking sees
 // the map either before or after it. Synchronous (process_pending) in the
@@ -10,6 +12,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <thread>
@@ -27,10 +30,19 @@ namespace aie::slam {
 
 class LocalMapping;
 class KeyFrameDatabase;
+class Atlas;
 
 class LoopClosing {
  public:
-  LoopClosing(const Config& config, StepTimes& times, const KeyFrameDatabase& database, LocalMapping& local_mapping);
+  // Called when map `from` has been merged into `into`, with both maps'
+  // mutexes held; `scale` takes `from`'s lengths into `into`'s. Tracking's
+  // records of `from` follow (Tracking::map_merged).
+  using MergeListener =
+      std::function<void(const std::shared_ptr<Map>& from, const std::shared_ptr<Map>& into, double scale)>;
+
+  // `atlas` and `merge_listener` serve map merging (Config::map_merging).
+  LoopClosing(const Config& config, StepTimes& times, KeyFrameDatabase& database, LocalMapping& local_mapping,
+              Atlas& atlas, MergeListener merge_listener = {});
   ~LoopClosing();  // stop()
 
   void start_thread() AIE_EXCLUDES(queue_mutex_);  // no-op in synchronous mode
@@ -42,8 +54,11 @@ class LoopClosing {
   void stop() AIE_EXCLUDES(map_data, queue_mutex_);
 
   std::vector<LoopClosure> loops() const AIE_EXCLUDES(loops_mutex_);
+  std::vector<MapMerge> merges() const AIE_EXCLUDES(loops_mutex_);
   // Loops refused by the drift bound (LoopDetectorParams::max_shift_of_path).
   int refused() const { return refused_.load(); }
+  // Merges refused by the motion check (LoopDetectorParams::max_gap_speed_factor).
+  int merges_refused() const { return merges_refused_.load(); }
 
  private:
   struct Job {
@@ -53,11 +68,22 @@ class LoopClosing {
   void run() AIE_EXCLUDES(map_data, queue_mutex_);
   bool pop(Job& job, bool wait) AIE_EXCLUDES(queue_mutex_);
   void process(const Job& job) AIE_EXCLUDES(map_data);
+  // Looks for the keyframe in the other maps and merges the one found; true
+  // when it merged.
+  bool try_merge(const Job& job) AIE_EXCLUDES(map_data);
 
   Config config_;
   StepTimes& times_;
   LocalMapping& local_mapping_;
+  KeyFrameDatabase& database_;
+  Atlas& atlas_;
+  MergeListener merge_listener_;
   LoopDetector detector_;
+  LoopDetector merge_detector_;  // merge mode (LoopDetectorParams::other_maps)
+  bool merging_;
+  // Maps merged away -> the map they went into: a keyframe queued before
+  // its map was merged is looked up in the merged one.
+  std::map<uint64_t, std::shared_ptr<Map>> merged_into_;
   bool threaded_;
   mutable Mutex queue_mutex_;  // a leaf: nothing is locked under it
   std::condition_variable_any queue_cv_;
@@ -67,7 +93,9 @@ class LoopClosing {
   std::map<uint64_t, LoopEdges> loop_edges_;  // per map id; the loop thread's own
   mutable Mutex loops_mutex_;
   std::vector<LoopClosure> loops_ AIE_GUARDED_BY(loops_mutex_);
+  std::vector<MapMerge> merges_ AIE_GUARDED_BY(loops_mutex_);
   std::atomic<int> refused_{0};
+  std::atomic<int> merges_refused_{0};
 };
 
 }  // namespace aie::slam

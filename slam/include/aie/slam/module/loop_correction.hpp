@@ -8,7 +8,10 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <set>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "aie/slam/data/map_lock.hpp"
@@ -18,6 +21,7 @@ namespace aie::slam {
 
 class Map;
 class KeyFrame;
+class MapPoint;
 
 // The loop edges of a map, as (smaller id, larger id), kept for every later
 // essential graph of that map.
@@ -32,6 +36,28 @@ struct LoopCorrection {
   int new_loop_edges = 0;
   bool pose_graph_converged = false;
 };
+
+// An edge's key in LoopEdges.
+std::pair<uint64_t, uint64_t> edge_key(uint64_t a, uint64_t b);
+
+// The keypoints of `current` take the points they were matched to
+// (`loop.matches`): a point of its own is replaced, a free keypoint observes
+// it. Returns how many. Caller holds the map's mutex.
+int take_matched_points(Map& map, KeyFrame& current, const LoopMatch& loop) AIE_REQUIRES(map_data);
+
+// The essential graph of `map` (spanning tree, covisibility edges of weight
+// >= kEssentialMinWeight, `loop_edges`, the new links and the
+// current-loop pair) with its vertices at `corrected` where given (else the
+// keyframe's pose), the keyframes in `fixed` held; its edges measured at
+// `before` (else the keyframe's pose), except the new links, measured at the
+// vertices' values. Optimises it and moves every keyframe, and every point
+// with the keyframe it was corrected by (`corrected_by`, else its reference).
+// Returns false when Ceres failed. Caller holds the map's mutex.
+bool optimize_essential_graph(Map& map, const std::unordered_set<uint64_t>& fixed, const KeyFrame& loop_keyframe,
+                              const KeyFrame& current, const std::unordered_map<uint64_t, Sim3>& before,
+                              const std::unordered_map<uint64_t, Sim3>& corrected,
+                              const std::map<uint64_t, std::set<uint64_t>>& new_links, const LoopEdges& loop_edges,
+                              const std::unordered_map<MapPoint*, uint64_t>& corrected_by) AIE_REQUIRES(map_data);
 
 // Caller holds the map's mutex, and nothing else changes the map meanwhile
 // (local mapping stopped between keyframes). Adds the loop's edges to `edges`.

@@ -6,6 +6,7 @@
 // form, Ceres refinement), a guided search through it, and enough matches
 // with the points around the candidate. A loop is also refused when its
 // correction is more than drift could explain (docs/design/0018-loop-closing.md).
+// In its merge mode it looks in the other maps of the atlas instead.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "aie/place/vocabulary.hpp"
+#include "aie/slam/data/keyframe_database.hpp"
 #include "aie/slam/data/map_lock.hpp"
 #include "aie/slam/geometry/sim3.hpp"
 #include "aie/slam/timing.hpp"
@@ -24,11 +26,11 @@ namespace aie::slam {
 class KeyFrame;
 class MapPoint;
 class Map;
-class KeyFrameDatabase;
 
 // A loop found for a keyframe: where it is in the loop keyframe's frame.
 struct LoopMatch {
   std::shared_ptr<KeyFrame> loop_keyframe;
+  std::shared_ptr<Map> loop_map;  // the loop keyframe's (another map's, for a merge)
   Sim3 S_cw;  // the current keyframe's corrected world->camera similarity
   // Per keypoint of the current keyframe: the loop side's point matched to it.
   std::vector<std::shared_ptr<MapPoint>> matches;
@@ -55,6 +57,18 @@ struct LoopDetectorParams {
   double max_rotation_deg = 30;
   double max_scale = 2.0;
   uint64_t seed = 0;
+  // Merge mode: the candidates are the keyframes of the other maps of the
+  // atlas (the same checks but the drift bound, as two maps share no
+  // path: docs/design/0021-map-merging.md).
+  bool other_maps = false;
+  // A merge must keep the camera's motion continuous where one map hands
+  // over to the other in time (the one prior two maps share): each map's
+  // median keyframe speed, in the merged frame, within this ratio of the
+  // other's, and every step in time from a keyframe of one map to the next
+  // of the other at most max_gap_speed_factor x the faster median speed x
+  // the time between them, plus min_shift_depths median scene depths.
+  double max_speed_ratio = 2.0;
+  double max_gap_speed_factor = 2.0;
 };
 
 // What the last detection did, for the log and the tests.
@@ -62,7 +76,7 @@ struct LoopDetection {
   int candidates = 0;           // from the database
   int consistent = 0;           // with enough consistency
   int best_sim3_inliers = 0;    // over the consistent candidates
-  bool refused_as_implausible = false;  // geometry passed, the correction did not
+  bool refused_as_implausible = false;  // geometry passed, the correction did not (merge: the motion did not)
 };
 
 class LoopDetector {
@@ -70,8 +84,9 @@ class LoopDetector {
   LoopDetector(const KeyFrameDatabase& database, const LoopDetectorParams& params, StepTimes& times)
       : database_(database), params_(params), times_(times) {}
 
-  // Looks for a loop of `keyframe` (indexed in the database, in `map`). Takes
-  // the map's mutex as it needs it, so the caller holds none.
+  // Looks for a loop of `keyframe` (indexed in the database, in `map`), or
+  // in merge mode for a place of another map. Takes the maps' mutexes as it
+  // needs them, so the caller holds none.
   std::optional<LoopMatch> detect(const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& keyframe)
       AIE_EXCLUDES(map_data);
   // A loop was closed at this keyframe: the next ones wait, and the groups start again.
@@ -83,7 +98,21 @@ class LoopDetector {
     std::set<uint64_t> keyframes;
     int consistency = 0;
   };
-  std::optional<LoopMatch> match_candidate(const Map& map, KeyFrame& current, KeyFrame& candidate)
+  struct CandidateGroup {
+    const KeyFrameDatabase::Candidate* candidate = nullptr;
+    Group group;
+  };
+  // The candidate's group (it and its covisible neighbours); skips a culled
+  // one. Caller holds the candidate's map's mutex.
+  void add_group(const KeyFrameDatabase::Candidate& c, std::vector<CandidateGroup>& out) const AIE_REQUIRES(map_data);
+  // The candidates whose group continues one for params_.consistency
+  // keyframes in a row; keeps this keyframe's groups for the next.
+  std::vector<const KeyFrameDatabase::Candidate*> consistent_candidates(const std::vector<CandidateGroup>& groups);
+  // Caller holds the mutexes of the keyframes' maps (both, for a merge).
+  std::optional<LoopMatch> match_candidate(const Map& map, const Map& candidate_map, KeyFrame& current,
+                                           KeyFrame& candidate) AIE_REQUIRES(map_data);
+  // The merge's motion check (LoopDetectorParams::max_speed_ratio, max_gap_speed_factor).
+  bool continuous(const Map& active, const Map& other, const KeyFrame& current, const Sim3& S_cw) const
       AIE_REQUIRES(map_data);
   bool plausible(const Map& map, const KeyFrame& current, const KeyFrame& loop, const Sim3& S_cw) const
       AIE_REQUIRES(map_data);

@@ -52,6 +52,11 @@ class Tracking {
   // Copies (the records point into the maps; callers lock those).
   std::vector<FrameRecord> records() const { return recorder_.records(); }
   Stats stats() const { return recorder_.stats(); }  // tracking-side counters only
+  // Map `from` was merged into `into` (loop closing's thread, both maps'
+  // mutexes held): the frames recorded in `from` are `into`'s now, their
+  // poses relative to their keyframes rescaled by `scale`.
+  void map_merged(const std::shared_ptr<Map>& from, const std::shared_ptr<Map>& into, double scale)
+      AIE_REQUIRES(map_data);
 
  private:
   TrackResult initialize(Frame& frame) AIE_EXCLUDES(map_data);

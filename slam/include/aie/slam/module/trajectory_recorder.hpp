@@ -39,6 +39,12 @@ class TrajectoryRecorder {
   void set_tracked(size_t record, std::shared_ptr<Map> map, std::shared_ptr<KeyFrame> reference,
                    const Eigen::Isometry3d& T_c_ref, bool posed_after_init);
 
+  // Map `from` was merged into `into`: its records are `into`'s, their
+  // poses relative to their reference keyframe rescaled by `scale` (the
+  // keyframes moved by a similarity). Returns those records' references.
+  std::vector<std::shared_ptr<KeyFrame>> reassign_map(const std::shared_ptr<Map>& from,
+                                                      const std::shared_ptr<Map>& into, double scale);
+
   // Counts the frame at `timestamp` once it has its state (`before`: the
   // state before the frame); time in state Ok adds up from frame to frame.
   void count_frame(double timestamp, TrackingState before, TrackingState after, int maps);

@@ -32,6 +32,10 @@ class BundleAdjuster {
   // Local BA around `keyframe`: it and its covisible keyframes are optimised,
   // keyframes that also see the local points are fixed. Caller holds the lock.
   void collect_local(const Map& map, KeyFrame& keyframe, uint64_t mark, int window = 12) AIE_REQUIRES(map_data);
+  // The same over a given set of keyframes (distinct, alive; map merging's
+  // welding BA, both sides of the seam): they and their points are
+  // optimised, the other keyframes that see those points are fixed.
+  void collect_keyframes(const Map& map, const std::vector<KeyFrame*>& local, uint64_t mark) AIE_REQUIRES(map_data);
   // Every keyframe and point of the map; the origin keyframe is fixed. Caller
   // holds the lock.
   void collect_global(const Map& map) AIE_REQUIRES(map_data);

@@ -1,0 +1,144 @@
+// Map merging end to end on the rendered room: a lap whose frames go black
+// for 3 s while the camera moves on to ground it has not seen, with
+// relocalisation off, starts a second map; when the camera comes back over
+// the first map's ground the two are merged into one, which then holds
+// nearly every frame, at an ATE within 2x that of the run without the
+// blackout (the target). In a corridor of look-alike places two
+// maps that share no place are merged today (the test is disabled).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "aie/slam/system.hpp"
+#include "synthetic_scene.hpp"
+
+namespace aie::slam {
+namespace {
+
+constexpr double kFps = 20.0;
+
+struct MergeRun {
+  Stats stats;
+  std::vector<StampedPose> trajectory;
+  double ate = 0;
+  int posed = 0;            // frames with a pose
+  int in_largest_map = 0;   // of them, in the map holding the most
+};
+
+// Tracks the scene along `truth`; the frames in [black_from, black_to) are black.
+MergeRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& truth, int black_from, int black_to,
+             const Config& config) {
+  const auto camera = test::test_camera();
+  System slam(camera, config);
+  std::vector<StampedPose> seen;
+  cv::Mat black;
+  for (int i = 0; i < static_cast<int>(truth.size()); ++i) {
+    const StampedPose& p = truth[i];
+    cv::Mat image = scene.render(camera, p.T_world_cam);
+    if (i >= black_from && i < black_to) {
+      slam.track(cv::Mat::zeros(image.size(), image.type()), p.timestamp);
+    } else {
+      slam.track(image, p.timestamp);
+      seen.push_back(p);
+    }
+  }
+  slam.shutdown();
+  MergeRun r;
+  r.stats = slam.stats();
+  r.trajectory = slam.trajectory();
+  r.ate = test::ate_rms_sim3(r.trajectory, seen, &r.posed);
+  std::map<uint64_t, int> per_map;
+  for (const auto& p : r.trajectory) ++per_map[p.map_id];
+  for (const auto& [id, n] : per_map) r.in_largest_map = std::max(r.in_largest_map, n);
+  r.posed = static_cast<int>(r.trajectory.size());
+  return r;
+}
+
+std::string text(const MergeRun& r) {
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "ATE %.4f, %d frames posed, %d in the largest map (%.1f%%), %d maps created, %zu merges (%d refused), "
+                "%zu loops",
+                r.ate, r.posed, r.in_largest_map, r.posed ? 100.0 * r.in_largest_map / r.posed : 0.0, r.stats.maps,
+                r.stats.merges.size(), r.stats.merges_refused, r.stats.loops.size());
+  std::string s = buf;
+  for (const auto& m : r.stats.merges)
+    s += "\n  merge at " + std::to_string(m.timestamp) + " s: keyframe " + std::to_string(m.keyframe_id) + " with " +
+         std::to_string(m.merge_keyframe_id) + " (map " + std::to_string(m.merged_map_id) + " into " +
+         std::to_string(m.map_id) + "), " + std::to_string(m.inliers) + " inliers, " + std::to_string(m.matches) +
+         " matches, scale " + std::to_string(m.scale) + ", " + std::to_string(m.points_fused) + " fused";
+  return s;
+}
+
+// 1.4 laps of a 14 s circle: frames 100-159 (5-8 s) black, so the second
+// map starts at 0.57 of the lap on unseen ground; from 14 s the camera is
+// back over the first map's ground (0-5 s).
+TEST(MapMergingEndToEnd, ABlackoutOnUnseenGroundIsMergedIntoOneMap) {
+  const test::SyntheticRoom room(8, 8, 3, 7);
+  const std::vector<StampedPose> truth = test::circle_trajectory(400, kFps, 1.0, 14.0);
+  Config config;
+  config.deterministic = true;
+  config.relocalisation_window_s = 0;  // relocalisation cannot help: a new map at once
+  config.map_merging = true;
+  const MergeRun whole = run(room, truth, -1, -1, config);
+  const MergeRun merged = run(room, truth, 100, 160, config);
+  std::printf("uninterrupted: %s\nblackout:      %s\n", text(whole).c_str(), text(merged).c_str());
+  ASSERT_EQ(whole.stats.maps, 1) << text(whole);
+  // (Without merging the second map holds 71% of the frames: the journal
+  // docs/experiments/2026-12-24-map-merging.md.)
+  ASSERT_EQ(merged.stats.maps, 2) << text(merged);
+  ASSERT_EQ(merged.stats.merges.size(), 1u) << text(merged);
+  const MapMerge& m = merged.stats.merges.front();
+  EXPECT_GE(m.inliers, 20);
+  EXPECT_GE(m.matches, 40);
+  EXPECT_EQ(m.map_id, 1u);         // into the active map
+  EXPECT_EQ(m.merged_map_id, 0u);  // the first one moved
+  // Only once the first map's ground is in view again (it looks ahead: from ~13 s).
+  EXPECT_GT(m.timestamp, 12.0);
+  EXPECT_GT(m.keyframes_moved, 0);
+  EXPECT_GE(merged.in_largest_map, 0.95 * merged.posed) << text(merged);
+  EXPECT_GE(merged.posed, 320) << text(merged);  // of the 340 frames not black
+  // Every frame in one frame: one Sim(3) aligns them all.
+  EXPECT_LE(merged.ate, 2.0 * whole.ate) << text(merged) << "\nuninterrupted " << text(whole);
+}
+
+// The look-alike corridor of the loop-closing test (one tile repeated every
+// 1.2 m on the wall and the floor), with frames 120-179 black: the second
+// map starts 0.75 m on, on ground it has not seen but that looks like the
+// first map's ground a period back. The maps share no place, so no merge
+// is right; a merge here is a false one. It fails today (a merge of 594
+// Sim(3) inliers at scale 1.74, the ATE 1 m; the motion check passes it),
+// which is why Config::map_merging is off by default: run it with
+// --gtest_also_run_disabled_tests once merging has a guard for it.
+TEST(MapMergingEndToEnd, DISABLED_ARepetitiveCorridorMergesNothing) {
+  const double period = 1.2;
+  const test::SyntheticRoom corridor = test::SyntheticRoom::repetitive_corridor(7.2, period, 5);
+  std::vector<StampedPose> truth;
+  const double speed = 0.25;
+  const Eigen::Vector3d forward = Eigen::Vector3d(0, std::cos(0.5), -std::sin(0.5)).normalized();
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  for (int i = 0; i < 400; ++i) {
+    const double t = i / kFps;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().col(0) = right;
+    T.linear().col(1) = forward.cross(right);
+    T.linear().col(2) = forward;
+    T.translation() = Eigen::Vector3d(0.6 + speed * t, 0, 1.0);
+    truth.push_back({t, T, 0});
+  }
+  Config config;
+  config.deterministic = true;
+  config.relocalisation_window_s = 0;
+  config.map_merging = true;
+  const MergeRun r = run(corridor, truth, 120, 180, config);
+  std::printf("corridor: %s\n", text(r).c_str());
+  EXPECT_EQ(r.stats.maps, 2) << text(r);
+  EXPECT_TRUE(r.stats.merges.empty()) << text(r);
+}
+
+}  // namespace
+}  // namespace aie::slam

@@ -9,6 +9,8 @@
 
 #include <cstdio>
 #include <string>
+#include <utility>
+#include <vector>
 
 using aie::camera::PinholeCamera;
 
@@ -209,6 +211,40 @@ TEST(CameraYaml, AFileThatIsNotAMapOfKeysIsRefusedNamingIt) {
       }
     }
   }
+  std::remove(path.c_str());
+}
+
+// OpenCV's YAML parser loops for ever on a document marker followed by more
+// than comments after the first document (found by fuzz_camera_yaml); such a
+// file is refused naming its line, and one document with its markers loads.
+TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
+  const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_documents.yaml";
+  const auto write = [&](const std::string& text) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  };
+  const std::string keys =
+      "Camera.fx: 450\nCamera.fy: 450\nCamera.cx: 320\nCamera.cy: 240\nCamera.width: 640\nCamera.height: 480\n"
+      "Camera.fps: 20\n";
+  for (const auto& [text, line] : std::vector<std::pair<std::string, std::string>>{
+           {"%YAML:1.\n----e\n----\n", "line 3"},
+           {"%YAML:1.0\n---\n" + keys + "...\n-\n", "line 11"},
+           {"%YAML:1.0\n---\n" + keys + "# end\n---\nCamera.fx: 500\n", "line 12"}}) {
+    write(text);
+    for (const auto& load : {+[](const std::string& p) { aie::camera::load_camera_yaml(p); },
+                             +[](const std::string& p) { aie::camera::load_orbslam_settings(p); }}) {
+      try {
+        load(path);
+        ADD_FAILURE() << text << " loaded";
+      } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find(path + ": " + line + ": a second YAML document"), std::string::npos)
+            << e.what();
+      }
+    }
+  }
+  write("%YAML:1.0\n---\n" + keys + "...\n# the end\n\n");
+  EXPECT_DOUBLE_EQ(aie::camera::load_camera_yaml(path).fx, 450);
   std::remove(path.c_str());
 }
 

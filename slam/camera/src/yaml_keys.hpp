@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <sys/stat.h>
@@ -24,10 +25,38 @@ inline bool read_number(const cv::FileStorage& fs, const std::string& path, cons
   return true;
 }
 
+// OpenCV's YAML parser (4.6) loops for ever on a document marker ('---' or
+// '...' at the start of a line) after the first document when anything but
+// comments follows it (a fuzzed 21-byte file, '%YAML:1.\n----e\n----\n', hung
+// every command that reads a camera). A camera file is one document, so such
+// a file is refused, naming the line, before OpenCV reads it.
+inline void refuse_a_second_document(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const auto blank = [](const std::string& text) {
+    const size_t first = text.find_first_not_of(" \t\r");
+    return first == std::string::npos || text[first] == '#';
+  };
+  bool content = false, ended = false;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const bool marker = line.compare(0, 3, "---") == 0 || line.compare(0, 3, "...") == 0;
+    const bool more = marker ? !blank(line.substr(3)) : !blank(line) && line[0] != '%';
+    if (ended || (marker && content)) {
+      if (ended ? !blank(line) : more)
+        throw std::runtime_error("camera calibration " + path + ": line " + std::to_string(n) +
+                                 ": a second YAML document (a camera file holds one)");
+      ended = true;
+      continue;
+    }
+    content = content || more;
+  }
+}
+
 // Opens path as YAML, or throws saying why not.
 inline cv::FileStorage open_yaml(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw std::runtime_error("camera calibration " + path + ": file not found");
+  refuse_a_second_document(path);
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML))

@@ -128,6 +128,22 @@ aie::camera::PinholeCamera test_camera() {
   return cam;
 }
 
+std::vector<StampedPose> corridor_walk(int frames, double fps, double speed) {
+  const Eigen::Vector3d forward = Eigen::Vector3d(0, std::cos(0.5), -std::sin(0.5)).normalized();
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  std::vector<StampedPose> out;
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / fps;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().col(0) = right;
+    T.linear().col(1) = forward.cross(right);
+    T.linear().col(2) = forward;
+    T.translation() = Eigen::Vector3d(0.6 + speed * t, 0, 1.0);
+    out.push_back({t, T, 0});
+  }
+  return out;
+}
+
 std::vector<StampedPose> circle_trajectory(int frames, double fps, double radius, double period_s) {
   std::vector<StampedPose> out;
   for (int i = 0; i < frames; ++i) {

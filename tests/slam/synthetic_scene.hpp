@@ -39,6 +39,10 @@ aie::camera::PinholeCamera test_camera();  // 640x480, f = 450, 20 fps, no disto
 // ahead; speed ~ radius * 2 pi / period.
 std::vector<StampedPose> circle_trajectory(int frames, double fps, double radius, double period_s);
 
+// Camera poses along repetitive_corridor's x axis at `speed` m/s from x = 0.6,
+// 1 m high, looking at the wall and down at the floor (0.5 rad below level).
+std::vector<StampedPose> corridor_walk(int frames, double fps, double speed);
+
 // Sim(3) Umeyama alignment of estimated positions onto ground truth (matched
 // by timestamp within 1 ms). Returns ATE RMS in ground-truth units; matched = pairs used.
 double ate_rms_sim3(const std::vector<StampedPose>& estimate, const std::vector<StampedPose>& truth, int* matched);

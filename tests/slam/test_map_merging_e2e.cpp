@@ -117,19 +117,7 @@ TEST(MapMergingEndToEnd, ABlackoutOnUnseenGroundIsMergedIntoOneMap) {
 TEST(MapMergingEndToEnd, DISABLED_ARepetitiveCorridorMergesNothing) {
   const double period = 1.2;
   const test::SyntheticRoom corridor = test::SyntheticRoom::repetitive_corridor(7.2, period, 5);
-  std::vector<StampedPose> truth;
-  const double speed = 0.25;
-  const Eigen::Vector3d forward = Eigen::Vector3d(0, std::cos(0.5), -std::sin(0.5)).normalized();
-  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
-  for (int i = 0; i < 400; ++i) {
-    const double t = i / kFps;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear().col(0) = right;
-    T.linear().col(1) = forward.cross(right);
-    T.linear().col(2) = forward;
-    T.translation() = Eigen::Vector3d(0.6 + speed * t, 0, 1.0);
-    truth.push_back({t, T, 0});
-  }
+  const std::vector<StampedPose> truth = test::corridor_walk(400, kFps, 0.25);
   Config config;
   config.deterministic = true;
   config.relocalisation_window_s = 0;

@@ -214,9 +214,10 @@ TEST(CameraYaml, AFileThatIsNotAMapOfKeysIsRefusedNamingIt) {
   std::remove(path.c_str());
 }
 
-// OpenCV's YAML parser loops for ever on a document marker followed by more
-// than comments after the first document (found by fuzz_camera_yaml); such a
-// file is refused naming its line, and one document with its markers loads.
+// OpenCV's YAML parser loops for ever after a first document that ends before
+// the file (a marker followed by more than comments, or a root that is no
+// map; found by fuzz_camera_yaml); such a file is refused naming its line, and
+// one map with its markers loads.
 TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
   const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_documents.yaml";
   const auto write = [&](const std::string& text) {
@@ -228,7 +229,8 @@ TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
       "Camera.fx: 450\nCamera.fy: 450\nCamera.cx: 320\nCamera.cy: 240\nCamera.width: 640\nCamera.height: 480\n"
       "Camera.fps: 20\n";
   for (const auto& [text, line] : std::vector<std::pair<std::string, std::string>>{
-           {"%YAML:1.\n----e\n----\n", "line 3"},
+           {"%YAML:1.\n----e\n----\n", "line 2"},  // its first document is no map
+           {"%YAML:1.0\n---\n- 1\n'--\n-\n", "line 3"},
            {"%YAML:1.0\n---\n" + keys + "...\n-\n", "line 11"},
            {"%YAML:1.0\n---\n" + keys + "# end\n---\nCamera.fx: 500\n", "line 12"}}) {
     write(text);
@@ -238,8 +240,7 @@ TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
         load(path);
         ADD_FAILURE() << text << " loaded";
       } catch (const std::runtime_error& e) {
-        EXPECT_NE(std::string(e.what()).find(path + ": " + line + ": a second YAML document"), std::string::npos)
-            << e.what();
+        EXPECT_NE(std::string(e.what()).find(path + ": " + line + ": "), std::string::npos) << e.what();
       }
     }
   }

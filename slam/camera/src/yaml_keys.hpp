@@ -3,6 +3,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -25,11 +26,13 @@ inline bool read_number(const cv::FileStorage& fs, const std::string& path, cons
   return true;
 }
 
-// OpenCV's YAML parser (4.6) loops for ever on a document marker ('---' or
-// '...' at the start of a line) after the first document when anything but
-// comments follows it (a fuzzed 21-byte file, '%YAML:1.\n----e\n----\n', hung
-// every command that reads a camera). A camera file is one document, so such
-// a file is refused, naming the line, before OpenCV reads it.
+// OpenCV's YAML parser (4.6) loops for ever once its first document ends
+// before the file does and a '-' follows: after a document marker ('---' or
+// '...' at the start of a line) that more than comments follow (a fuzzed
+// 21-byte file, '%YAML:1.\n----e\n----\n', hung every command that reads a
+// camera), or after a first document that is not a map of keys. A camera
+// file is one map of keys, so both are refused, naming the line, before
+// OpenCV reads the file.
 inline void refuse_a_second_document(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   const auto blank = [](const std::string& text) {
@@ -47,6 +50,13 @@ inline void refuse_a_second_document(const std::string& path) {
                                  ": a second YAML document (a camera file holds one)");
       ended = true;
       continue;
+    }
+    if (more && !content) {
+      const std::string first = marker ? line.substr(3) : line;
+      const char c = first[first.find_first_not_of(" \t")];
+      if (!std::isalpha(static_cast<unsigned char>(c)) && c != '_' && c != '"' && c != '\'')
+        throw std::runtime_error("camera calibration " + path + ": line " + std::to_string(n) +
+                                 ": not a YAML map of keys (as 'Camera.fx: 500')");
     }
     content = content || more;
   }

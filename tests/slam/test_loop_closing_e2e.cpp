@@ -30,9 +30,10 @@ LoopRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& tr
 }
 
 std::string text(const LoopRun& r) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "ATE %.4f over %d frames, %d keyframes, %d maps, %zu loops (%d refused)", r.ate,
-                r.matched, r.stats.keyframes, r.stats.maps, r.stats.loops.size(), r.stats.loops_refused);
+  char buf[240];
+  std::snprintf(buf, sizeof buf, "ATE %.4f over %d frames, %d keyframes, %d maps, %zu loops (%d refused), %zu collapses",
+                r.ate, r.matched, r.stats.keyframes, r.stats.maps, r.stats.loops.size(), r.stats.loops_refused,
+                r.stats.collapses.size());
   return buf;
 }
 

@@ -120,6 +120,29 @@ TEST(MapHealth, TheFactorIsTheShrinkBeyondTheMotion) {
   EXPECT_NEAR(v->unexplained, 1.0 / 0.45, 1e-9);
 }
 
+// A loop closed between two keyframes rescaled the map (here to 0.45 of its
+// size): the next keyframe's points are 2.2x closer in numbers, but in
+// another frame, so the pair is not compared; without the correction the
+// same step is a collapse.
+TEST(MapHealth, AStepAcrossALoopCorrectionIsNotCompared) {
+  MapHealthParams p;
+  p.shrink_factor = 2.0;
+  for (const bool corrected : {true, false}) {
+    MapHealthMonitor monitor(0, p);
+    EXPECT_FALSE(monitor.observe_keyframe(keyframe(0, 0, 1.0)));
+    KeyframeHealth after = keyframe(1, 0, 0.45);
+    after.map_corrections = corrected ? 1 : 0;
+    const auto verdict = monitor.observe_keyframe(after);
+    EXPECT_EQ(verdict.has_value(), !corrected) << (corrected ? "corrected" : "not corrected");
+    // After the correction, keyframes of the new frame are compared again.
+    if (corrected) {
+      KeyframeHealth next = keyframe(2, 0, 0.2);
+      next.map_corrections = 1;
+      EXPECT_TRUE(monitor.observe_keyframe(next));
+    }
+  }
+}
+
 // Keyframes made as tracking makes them: a camera at T_cw seeing those of
 // `scene` that fall in its image, each a map point of its own.
 class SceneKeyframes {

@@ -116,6 +116,7 @@ LoopCorrection correct_loop(Map& map, KeyFrame& current, const LoopMatch& loop, 
   LoopCorrection result;
   KeyFrame& loop_kf = *loop.loop_keyframe;
   if (current.bad || loop_kf.bad) return result;
+  ++map.corrections;
   // 1. The loop's similarity, propagated to the current keyframe's neighbours
   // through their poses relative to it.
   std::vector<KeyFrame*> moved = current.best_covisibles(-1);

@@ -63,7 +63,10 @@ std::optional<CollapseVerdict> MapHealthMonitor::observe_keyframe(const Keyframe
   }
   double baseline = 0, before = 0, now = 0;
   size_t shared = 0;
-  if (has_previous_) {
+  // A loop correction or a merge between the two keyframes moved the map
+  // (its scale too): comparing across it would measure the correction, so
+  // the comparison is skipped and this keyframe starts the next one.
+  if (has_previous_ && previous_.map_corrections == h.map_corrections) {
     // Over the view both keyframes share (the previous one's points as they
     // were then, against this one's now): the fall in log distance beyond
     // what the baseline explains (baseline over distance bounds a static

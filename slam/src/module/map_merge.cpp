@@ -50,6 +50,7 @@ MapMergeResult merge_maps(Map& active, Map& other, KeyFrame& current, const Loop
   MapMergeResult result;
   KeyFrame& merge_kf = *match.loop_keyframe;
   if (current.bad || merge_kf.bad || &active == &other) return result;
+  ++active.corrections;
   // 1. The similarity that takes the other map's world into the active one's:
   // a point p there is at match.S_cw * p in the current camera, which is at
   // current.T_cw in the active world.

@@ -571,7 +571,9 @@ void Tracking::create_keyframe(Frame& frame) {
 
 std::optional<CollapseVerdict> Tracking::watch_map_health(const Map& map, const KeyFrame& keyframe, int tracked) {
   MapHealthMonitor& monitor = health_.try_emplace(map.id, map.id, health_params_).first->second;
-  return monitor.observe_keyframe(measure_keyframe(keyframe, tracked));
+  KeyframeHealth health = measure_keyframe(keyframe, tracked);
+  health.map_corrections = map.corrections;
+  return monitor.observe_keyframe(health);
 }
 
 void Tracking::leave_collapsed_map(const Frame& frame, const CollapseVerdict& verdict) {

@@ -29,6 +29,10 @@ class Map {
   // Tracking left it as collapsing (Config::detect_map_collapse): its recent
   // keyframes are wrong, so it is no target for relocalisation or a merge.
   std::atomic<bool> collapsed{false};
+  // Loop corrections and merges that moved its keyframes so far: statistics
+  // taken at different counts are in different frames (the map-health
+  // monitor compares keyframes only within one).
+  uint64_t corrections AIE_GUARDED_BY(map_data) = 0;
 
   void add_keyframe(const std::shared_ptr<KeyFrame>& keyframe) AIE_REQUIRES(map_data);
   void add_point(const std::shared_ptr<MapPoint>& point) AIE_REQUIRES(map_data);

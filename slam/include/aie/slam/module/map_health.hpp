@@ -45,6 +45,7 @@ struct KeyframeHealth {
   Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();
   std::shared_ptr<const CameraGeometry> camera;
   std::vector<Eigen::Vector3d> positions;
+  uint64_t map_corrections = 0;  // Map::corrections then: which frame the above are in
 };
 
 // Measures a keyframe's health. Caller holds the map mutex.

@@ -79,7 +79,11 @@ TEST(LoopClosingEndToEnd, ALoopClosesWhileTrackingGoesOn) {
   EXPECT_EQ(r.stats.frames_lost, 0);
   EXPECT_EQ(r.stats.maps, 1);
   EXPECT_EQ(r.matched, static_cast<int>(truth.size()));
-  EXPECT_LT(r.ate, 0.025);  // without loop closing: 0.04 (deterministic)
+  // Below what the lap's drift leaves without loop closing (0.04,
+  // deterministic). Threaded runs spread with when the loop lands against
+  // tracking (4.5-34 mm over 26 runs), so this is no accuracy figure: the
+  // deterministic test above holds that.
+  EXPECT_LT(r.ate, 0.04);
 }
 
 // Sideways along a corridor whose wall and floor repeat every 1.2 m: every

@@ -77,7 +77,9 @@ std::optional<CollapseVerdict> MapHealthMonitor::observe_keyframe(const Keyframe
     shared = std::min(then_ranges.size(), now_ranges.size());
     before = median(then_ranges);
     now = median(now_ranges);
-    if (shared >= static_cast<size_t>(params_.min_points) && before > 0 && now > 0)
+    const bool mostly_shared = then_ranges.size() >= params_.min_shared_share * previous_.positions.size() &&
+                               now_ranges.size() >= params_.min_shared_share * h.positions.size();
+    if (shared >= static_cast<size_t>(params_.min_points) && mostly_shared && before > 0 && now > 0)
       log_shrink_ = std::max(0.0, log_shrink_ + std::log(before / now) - baseline / before);
   }
   has_previous_ = true;

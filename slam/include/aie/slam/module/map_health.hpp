@@ -57,6 +57,11 @@ struct MapHealthParams {
   double shrink_factor = 2.0;
   // A keyframe with fewer points says nothing (its median is noise).
   int min_points = 20;
+  // Two keyframes are compared only where the view they share holds at least
+  // this share of each one's points: over a sliver (keyframes a second apart
+  // on a turn) the two medians are of different parts of the scene and of a
+  // few stray points, and one step read as a 2.4x collapse.
+  double min_shared_share = 0.5;
   // The map's reference distance: the median over its first keyframes
   // spanning this long (reported with a detection, not used by the rule).
   double reference_s = 1.0;

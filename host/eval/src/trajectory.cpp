@@ -48,7 +48,8 @@ bool is_comment_or_blank(const std::string& line) {
 
 StampedPose make_pose(const std::string& path, int line_no, double ts, const Eigen::Vector3d& t,
                       Eigen::Quaterniond q) {
-  const double n = q.norm();
+  // stableNorm, since a finite quaternion of huge components overflows norm() to inf.
+  const double n = q.coeffs().stableNorm();
   if (!(n > 1e-6)) fail(path, line_no, "the quaternion is zero");
   q.coeffs() /= n;
   StampedPose p;

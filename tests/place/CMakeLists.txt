@@ -24,23 +24,3 @@ endif()
 aie_add_test(test_train_vocabulary_cli SOURCES test_train_vocabulary_cli.cpp
   LIBS aie_place opencv_imgcodecs opencv_imgproc Boost::filesystem LABELS e2e)
 add_dependencies(test_train_vocabulary_cli aie)
-
-# fuzz_vocabulary_load: a libFuzzer target for the binary reader, where the
-# compiler has libFuzzer (clang); the library's sources are built into it
-# so that the fuzzer sees their coverage.
-include(CheckCXXSourceCompiles)
-set(CMAKE_REQUIRED_FLAGS -fsanitize=fuzzer)
-check_cxx_source_compiles("
-#include <cstddef>
-#include <cstdint>
-extern \"C\" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }" AIE_HAVE_LIBFUZZER)
-unset(CMAKE_REQUIRED_FLAGS)
-if(AIE_HAVE_LIBFUZZER)
-  set(place_src ${PROJECT_SOURCE_DIR}/slam/place/src)
-  add_executable(fuzz_vocabulary_load fuzz_vocabulary_load.cpp
-    ${place_src}/vocabulary.cpp ${place_src}/vocabulary_file.cpp)
-  target_include_directories(fuzz_vocabulary_load PRIVATE ${PROJECT_SOURCE_DIR}/slam/place/include)
-  target_compile_options(fuzz_vocabulary_load PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_vocabulary_load PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_vocabulary_load PRIVATE opencv_core)
-endif()

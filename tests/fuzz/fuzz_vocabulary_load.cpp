@@ -1,9 +1,9 @@
 // libFuzzer target: any bytes given to Vocabulary::deserialize load or throw
 // VocabularyError, nothing else. Each input is tried as it is and with its
 // trailing hash rewritten to match, so that the fuzzer gets past the hash to
-// the structural checks. Built only by a compiler with -fsanitize=fuzzer:
-//   CXX=clang++ cmake -B build-fuzz && cmake --build build-fuzz --target fuzz_vocabulary_load
-//   build-fuzz/bin/fuzz_vocabulary_load -max_total_time=60
+// the structural checks. scripts/fuzz builds and runs it (seeds:
+// tests/fixtures/vocabulary/); fuzz.replay.fuzz_vocabulary_load replays the
+// seeds and regressions in every build.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>

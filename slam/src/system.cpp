@@ -129,6 +129,7 @@ struct System::Impl {
                                [this](const std::shared_ptr<Map>& from, const std::shared_ptr<Map>& into, double scale)
                                    AIE_REQUIRES(map_data) { tracking.map_merged(from, into, scale); })
                          : nullptr) {
+    if (loop_closing) loop_closing->set_frame_counter(&frames_taken);
     if (loop_closing)
       local_mapping.set_keyframe_listener([this](const std::shared_ptr<Map>& map, const std::shared_ptr<KeyFrame>& kf) {
         loop_closing->insert(map, kf);
@@ -149,6 +150,7 @@ struct System::Impl {
   std::unique_ptr<Relocalizer> relocalizer;
   LocalMapping local_mapping;
   Tracking tracking;
+  std::atomic<uint64_t> frames_taken{0};  // frames tracking has finished, read by the loop thread's global BA (declared before it)
   // Fed by local mapping; stopped before it in ~Impl (declared after it).
   std::unique_ptr<LoopClosing> loop_closing;
   uint64_t next_frame_id = 0;
@@ -208,6 +210,7 @@ TrackResult System::track(const cv::Mat& image, double timestamp, const FrameInf
     ScopedStep step(s.times, "track_total");
     return s.tracking.track(std::move(frame));
   }();
+  ++s.frames_taken;
   if (!s.config.threaded) {
     s.local_mapping.process_pending();
     if (s.loop_closing) s.loop_closing->process_pending();
@@ -295,6 +298,7 @@ Stats System::stats() const {
     st.loops_refused = impl_->loop_closing->refused();
     st.merges = impl_->loop_closing->merges();
     st.merges_refused = impl_->loop_closing->merges_refused();
+    st.global_bas = impl_->loop_closing->global_bas();
   }
   // Maps created: a merge removes one from the atlas.
   st.maps += static_cast<int>(st.merges.size());

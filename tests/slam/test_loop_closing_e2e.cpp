@@ -1,5 +1,6 @@
 // Loop closing end to end on rendered scenes: two laps of the textured room
-// close a loop and lower the ATE; a corridor whose wall and floor repeat one
+// close a loop and lower the ATE, the global BA after it lowers it further
+// (deterministic) and runs while tracking goes on (threaded); a corridor whose wall and floor repeat one
 // tile (look-alike places, as a repetitive seabed) closes none.
 #include <gtest/gtest.h>
 
@@ -30,10 +31,17 @@ LoopRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& tr
 }
 
 std::string text(const LoopRun& r) {
-  char buf[240];
-  std::snprintf(buf, sizeof buf, "ATE %.4f over %d frames, %d keyframes, %d maps, %zu loops (%d refused), %zu collapses",
+  char buf[320];
+  int aborted = 0, frames_during = 0;
+  for (const auto& g : r.stats.global_bas) {
+    aborted += g.aborted ? 1 : 0;
+    frames_during += g.frames_during;
+  }
+  std::snprintf(buf, sizeof buf,
+                "ATE %.4f over %d frames, %d keyframes, %d maps, %zu loops (%d refused), %zu collapses, %zu global BAs "
+                "(%d aborted, %d frames tracked meanwhile)",
                 r.ate, r.matched, r.stats.keyframes, r.stats.maps, r.stats.loops.size(), r.stats.loops_refused,
-                r.stats.collapses.size());
+                r.stats.collapses.size(), r.stats.global_bas.size(), aborted, frames_during);
   return buf;
 }
 
@@ -47,11 +55,14 @@ TEST(LoopClosingEndToEnd, TwoLapsCloseALoopAndLowerTheAte) {
   Config config;
   config.deterministic = true;
   config.revisit_keyframes = 0;
-  config.final_ba_iterations = 0;  // the loop's correction alone
+  config.final_ba_iterations = 0;  // the loop's correction and its global BA alone
   const LoopRun on = run(room, truth, config);
+  config.loop_global_ba = false;
+  const LoopRun graph_only = run(room, truth, config);
   config.loop_closing = false;
   const LoopRun off = run(room, truth, config);
-  std::printf("loop closing: %s\nwithout:      %s\n", text(on).c_str(), text(off).c_str());
+  std::printf("loop closing: %s\nno global BA: %s\nwithout:      %s\n", text(on).c_str(), text(graph_only).c_str(),
+              text(off).c_str());
   ASSERT_EQ(on.stats.maps, 1);
   EXPECT_GE(on.stats.loops.size(), 1u);
   EXPECT_TRUE(off.stats.loops.empty());
@@ -61,11 +72,22 @@ TEST(LoopClosingEndToEnd, TwoLapsCloseALoopAndLowerTheAte) {
     EXPECT_LT(l.loop_keyframe_id, l.keyframe_id);
   }
   EXPECT_LT(on.ate, off.ate);
+  // The global BA after each loop ran to its end (nothing aborts it in one
+  // thread) and refined what the essential graph left.
+  ASSERT_EQ(on.stats.global_bas.size(), on.stats.loops.size());
+  for (const auto& g : on.stats.global_bas) {
+    EXPECT_FALSE(g.aborted);
+    EXPECT_EQ(g.keyframes_propagated, 0);  // nothing is added while it runs
+  }
+  EXPECT_TRUE(graph_only.stats.global_bas.empty());
+  EXPECT_LE(on.ate, graph_only.ate);
 }
 
 // The same two laps with local mapping and loop closing in their threads:
 // the correction pauses local mapping and holds the map while tracking goes
-// on around it (the ThreadSanitizer pass of scripts/sanitize runs this one).
+// on around it, and the global BA after it runs in its own thread while
+// tracking poses frames (the ThreadSanitizer pass of scripts/sanitize runs
+// this one).
 TEST(LoopClosingEndToEnd, ALoopClosesWhileTrackingGoesOn) {
   const test::SyntheticRoom room(8, 8, 3, 7);
   const std::vector<StampedPose> truth = test::circle_trajectory(500, 20.0, 1.0, 12.0);
@@ -84,6 +106,12 @@ TEST(LoopClosingEndToEnd, ALoopClosesWhileTrackingGoesOn) {
   // tracking (4.5-34 mm over 26 runs), so this is no accuracy figure: the
   // deterministic test above holds that.
   EXPECT_LT(r.ate, 0.04);
+  // A global BA after the loop updated the map while tracking went on: the
+  // frames it took meanwhile were posed (none lost, above).
+  int applied_with_frames = 0;
+  for (const auto& g : r.stats.global_bas)
+    if (!g.aborted && g.frames_during > 0) ++applied_with_frames;
+  EXPECT_GE(applied_with_frames, 1);
 }
 
 // Sideways along a corridor whose wall and floor repeat every 1.2 m: every

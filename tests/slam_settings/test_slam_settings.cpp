@@ -66,6 +66,7 @@ const std::vector<Expected>& every_key() {
        [](const Config& c) { return c.vocabulary == shipped_vocabulary(); }},
       {"loop_closing", "false", [](const Config& c) { return !c.loop_closing; }},
       {"map_merging", "true", [](const Config& c) { return c.map_merging; }},
+      {"loop_global_ba", "false", [](const Config& c) { return !c.loop_global_ba; }},
       {"detect_map_collapse", "false", [](const Config& c) { return !c.detect_map_collapse; }},
       {"live_camera", "true", [](const Config& c) { return !c.wait_for_local_mapping; }},
       {"threaded_mapping", "false", [](const Config& c) { return !c.threaded; }},
@@ -88,7 +89,7 @@ std::vector<double> every_field(const Config& c) {
           double(c.seed), double(c.local_ba_iterations), double(c.local_ba_window), c.coarse_start_parallax_power,
           double(c.final_ba_iterations), double(c.final_ba_max_keyframes), c.relocalisation_window_s,
           double(c.relocalisation_min_inliers), double(c.vocabulary.size()), double(c.loop_closing),
-          double(c.detect_map_collapse), double(c.map_merging)};
+          double(c.detect_map_collapse), double(c.map_merging), double(c.loop_global_ba)};
 }
 
 aie::host::Mission mission_with(const std::string& slam_lines) {

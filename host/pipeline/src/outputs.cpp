@@ -257,6 +257,29 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("loop_events", loops)
       .add("loops_refused", stats.loops_refused)
       .add("loop_closing_s", stats.loop_closing_s);
+  // The global BAs after the loops, in the background while tracking went on.
+  std::vector<std::string> global_bas;
+  int global_bas_aborted = 0;
+  double global_ba_s = 0;
+  for (const auto& g : stats.global_bas) {
+    JsonObject e;
+    e.add("timestamp", g.timestamp)
+        .add("map_id", static_cast<unsigned long long>(g.map_id))
+        .add("keyframes", g.keyframes)
+        .add("aborted", g.aborted)
+        .add("seconds", g.seconds)
+        .add("keyframes_propagated", g.keyframes_propagated)
+        .add("points_propagated", g.points_propagated)
+        .add("frames_during", g.frames_during);
+    global_bas.push_back(e.str());
+    global_bas_aborted += g.aborted ? 1 : 0;
+    global_ba_s += g.seconds;
+  }
+  m.add("loop_global_ba", cfg.loop_global_ba)
+      .add("global_bas", static_cast<unsigned long>(stats.global_bas.size()))
+      .add("global_bas_aborted", global_bas_aborted)
+      .add("global_ba_s", global_ba_s)
+      .add("global_ba_events", global_bas);
   // Maps merged into the active one (docs/design/0021-map-merging.md).
   std::vector<std::string> merges;
   for (const auto& g : stats.merges) {

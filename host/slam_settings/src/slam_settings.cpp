@@ -71,6 +71,7 @@ const Key kKeys[] = {
     {"vocabulary", &Config::vocabulary},
     {"loop_closing", &Config::loop_closing},
     {"map_merging", &Config::map_merging},
+    {"loop_global_ba", &Config::loop_global_ba},
     {"detect_map_collapse", &Config::detect_map_collapse},
     {"live_camera", &Config::wait_for_local_mapping, -kAny, kAny, true},
     {"threaded_mapping", &Config::threaded},

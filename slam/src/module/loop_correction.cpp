@@ -1,11 +1,13 @@
 #include "aie/slam/module/loop_correction.hpp"
 
+#include <deque>
 #include <map>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/feature/orb_matcher.hpp"
+#include "aie/slam/optimize/bundle_adjustment.hpp"
 #include "aie/slam/optimize/pose_graph.hpp"
 
 namespace aie::slam {
@@ -167,6 +169,49 @@ LoopCorrection correct_loop(Map& map, KeyFrame& current, const LoopMatch& loop, 
   result.pose_graph_converged =
       optimize_essential_graph(map, {loop_kf.id}, loop_kf, current, before, corrected, new_links, loop_edges, corrected_by);
   loop_edges.insert(edge_key(current.id, loop_kf.id));
+  return result;
+}
+
+GlobalBaUpdate apply_global_ba(Map& map, BundleAdjuster& ba) {
+  GlobalBaUpdate result;
+  std::unordered_map<const KeyFrame*, Eigen::Isometry3d> before;
+  for (const auto& [id, kf] : map.keyframes())
+    if (!kf->bad) before[kf.get()] = kf->T_cw;
+  ba.apply(map);
+  ++map.corrections;
+  // Down the spanning tree from the keyframes the BA held: a child keeps its
+  // pose relative to its parent as it was just before the update.
+  std::unordered_set<const KeyFrame*> corrected;
+  std::deque<KeyFrame*> queue;
+  for (const auto& [id, kf] : map.keyframes())
+    if (!kf->bad && ba.holds(kf.get())) {
+      corrected.insert(kf.get());
+      queue.push_back(kf.get());
+    }
+  while (!queue.empty()) {
+    KeyFrame* parent = queue.front();
+    queue.pop_front();
+    for (const auto& [cid, child] : parent->children) {
+      if (child->bad || corrected.count(child)) continue;
+      auto bc = before.find(child), bp = before.find(parent);
+      if (bc == before.end() || bp == before.end()) continue;
+      child->T_cw = bc->second * bp->second.inverse() * parent->T_cw;
+      corrected.insert(child);
+      queue.push_back(child);
+      ++result.keyframes_propagated;
+    }
+  }
+  // A point made meanwhile keeps its position in its reference keyframe.
+  for (const auto& [pid, mp] : map.points()) {
+    if (mp->bad || ba.holds(mp.get())) continue;
+    const KeyFrame* ref = mp->reference_keyframe;
+    if (!ref || !corrected.count(ref)) continue;
+    auto b = before.find(ref);
+    if (b == before.end()) continue;
+    mp->position = ref->T_cw.inverse() * (b->second * mp->position);
+    mp->update_normal_and_depth();
+    ++result.points_propagated;
+  }
   return result;
 }
 

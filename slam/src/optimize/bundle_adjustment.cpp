@@ -272,6 +272,8 @@ void BundleAdjuster::collect_local(const Map& map, KeyFrame& keyframe, uint64_t 
 }
 
 void BundleAdjuster::collect_keyframes(const Map& map, const std::vector<KeyFrame*>& local, uint64_t mark) {
+  held_keyframes_.clear();
+  held_points_.clear();
   poses_.clear();
   points_.clear();
   observations_.clear();
@@ -316,6 +318,8 @@ void BundleAdjuster::collect_keyframes(const Map& map, const std::vector<KeyFram
 }
 
 void BundleAdjuster::collect_global(const Map& map) {
+  held_keyframes_.clear();
+  held_points_.clear();
   poses_.clear();
   points_.clear();
   observations_.clear();
@@ -424,6 +428,18 @@ bool BundleAdjuster::solve(int first_iterations, int second_iterations, const st
     classify();
   }
   return !callback.aborted();
+}
+
+bool BundleAdjuster::holds(const KeyFrame* keyframe) const {
+  if (held_keyframes_.empty())
+    for (const PoseBlock& pb : poses_) held_keyframes_.insert(pb.keyframe.get());
+  return held_keyframes_.count(keyframe) > 0;
+}
+
+bool BundleAdjuster::holds(const MapPoint* point) const {
+  if (held_points_.empty())
+    for (const PointBlock& pb : points_) held_points_.insert(pb.point.get());
+  return held_points_.count(point) > 0;
 }
 
 int BundleAdjuster::apply(Map& map) {

@@ -94,6 +94,14 @@ struct Config {
   // (the same vocabulary); a loop found is corrected by a Sim(3) and an
   // essential-graph optimisation. false: no loop closing.
   bool loop_closing = true;
+  // With loop closing on: after each loop's essential-graph correction, a
+  // bundle adjustment over the whole map in a background thread while
+  // tracking and local mapping go on; when it ends the map takes its result,
+  // keyframes and points added meanwhile moved by their spanning-tree parent's
+  // (reference keyframe's) correction; a new loop or merge aborts it
+  // (Stats::global_bas). Synchronous in the deterministic mode. Skipped for a
+  // map above final_ba_max_keyframes, as the final BA. false: none.
+  bool loop_global_ba = true;
   // With loop closing on: each keyframe is also matched against the keyframes
   // of the atlas's other maps (the same checks as a loop's but the drift
   // bound, and the camera's motion continuous across the maps); one

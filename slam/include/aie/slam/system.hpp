@@ -61,6 +61,19 @@ struct LoopClosure {
   int points_fused = 0;  // duplicated points merged
 };
 
+// One global bundle adjustment after a loop (Config::loop_global_ba).
+struct GlobalBundleAdjustment {
+  double timestamp = 0;     // of the keyframe whose loop started it
+  uint64_t map_id = 0;
+  int keyframes = 0;        // in the BA (the map when it started)
+  int points = 0;
+  bool aborted = false;     // stopped by a new loop or a merge: the map kept the correction only
+  double seconds = 0;       // wall time from its start to the map updated (or the abort)
+  int keyframes_propagated = 0;  // added while it ran, moved with their spanning-tree parent
+  int points_propagated = 0;     // added while it ran, moved with their reference keyframe
+  int frames_during = 0;         // frames tracking took while it ran (threaded mode)
+};
+
 // One map merged into the active one (Config::map_merging).
 struct MapMerge {
   double timestamp = 0;            // of the keyframe that recognised the other map
@@ -104,6 +117,7 @@ struct Stats {
   std::vector<MapCollapse> collapses;  // every map left as collapsing, in order
   double loop_closing_s = 0;        // wall time in the loop-closing module (detection and correction, merges too)
   int loops_refused = 0;            // loops whose geometry held but whose correction drift could not explain
+  std::vector<GlobalBundleAdjustment> global_bas;  // every global BA after a loop, in order (aborted ones too)
   int keyframes_loaded = 0;         // by adopt_atlas() (a map file)
 };
 

@@ -22,6 +22,7 @@ namespace aie::slam {
 class Map;
 class KeyFrame;
 class MapPoint;
+class BundleAdjuster;
 
 // The loop edges of a map, as (smaller id, larger id), kept for every later
 // essential graph of that map.
@@ -63,5 +64,19 @@ bool optimize_essential_graph(Map& map, const std::unordered_set<uint64_t>& fixe
 // (local mapping stopped between keyframes). Adds the loop's edges to `edges`.
 LoopCorrection correct_loop(Map& map, KeyFrame& current, const LoopMatch& loop, LoopEdges& edges)
     AIE_REQUIRES(map_data);
+
+struct GlobalBaUpdate {
+  int keyframes_propagated = 0;  // added after the BA's copy was taken
+  int points_propagated = 0;
+};
+
+// The end of the global BA after a loop (ORB-SLAM's RunGlobalBundleAdjustment),
+// solved from a copy of `map` taken while tracking and local mapping went on:
+// writes the result back (BundleAdjuster::apply), then moves what was added
+// meanwhile by the correction of what the BA held: each new keyframe by its
+// spanning-tree parent's (down the tree), each new point by its reference
+// keyframe's. Counts a correction of the map (Map::corrections). Caller holds
+// the map's mutex with local mapping stopped between keyframes.
+GlobalBaUpdate apply_global_ba(Map& map, BundleAdjuster& ba) AIE_REQUIRES(map_data);
 
 }  // namespace aie::slam

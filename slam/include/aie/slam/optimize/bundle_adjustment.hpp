@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <unordered_set>
 #include <vector>
 
 #include "aie/slam/data/map_lock.hpp"
@@ -51,6 +52,11 @@ class BundleAdjuster {
   // number of observations erased.
   int apply(Map& map) AIE_REQUIRES(map_data);
 
+  // Whether the problem holds this keyframe / point (the global BA after a
+  // loop moves what was added while it ran by what it holds).
+  bool holds(const KeyFrame* keyframe) const;
+  bool holds(const MapPoint* point) const;
+
   size_t keyframe_count() const { return poses_.size(); }
   size_t point_count() const { return points_.size(); }
   size_t observation_count() const { return observations_.size(); }
@@ -73,6 +79,9 @@ class BundleAdjuster {
   std::vector<PoseBlock> poses_;
   std::vector<PointBlock> points_;
   std::vector<Observation> observations_;
+  // Indexes of poses_ / points_, filled by the first holds() after a collect.
+  mutable std::unordered_set<const KeyFrame*> held_keyframes_;
+  mutable std::unordered_set<const MapPoint*> held_points_;
   double fx_ = 0, fy_ = 0, cx_ = 0, cy_ = 0;
 };
 

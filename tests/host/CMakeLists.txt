@@ -47,6 +47,12 @@ foreach(mode init_throws segfault abort exit sleep)
   aie_add_plugin(bad_${mode} OUTPUT_DIRECTORY ${AIE_FIXTURE_DIR}/bad SOURCES fixtures/bad/bad_plugins.cpp)
   string(TOUPPER ${mode} upper)
   target_compile_definitions(bad_${mode} PRIVATE BAD_MODE_${upper}=1 BAD_NAME="bad_${mode}")
+  # Uninstrumented even in a sanitizer build, so that each misbehaves as a
+  # third-party plugin does (UBSan would end bad_segfault's null store with
+  # exit(1) before it faults); they still link into the instrumented host.
+  if(AIE_SANITIZE)
+    target_compile_options(bad_${mode} PRIVATE -fno-sanitize=all)
+  endif()
   list(APPEND AIE_BAD_FIXTURES bad_${mode})
 endforeach()
 set(AIE_BAD_FIXTURES ${AIE_BAD_FIXTURES} PARENT_SCOPE)

@@ -64,7 +64,18 @@ TEST(PluginContainment, PluginsListsTheBadFileWithItsReasonAndTheOthers) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("refused: " + fs::canonical(kBad + "/bad_init_throws.so").string() + ": "), std::string::npos)
       << r.out;
+  // The initialiser's exception leaves through glibc's dlopen, declared not
+  // to throw, so what happens depends on the code the compiler made around
+  // that call: the plain build terminates the scanner (SIGABRT), the
+  // AddressSanitizer build lets it reach the scanner's handler, which reports
+  // it. The file is refused with a reason either way.
+#if defined(__SANITIZE_ADDRESS__)
+  EXPECT_NE(r.out.find("loading it threw: bad_init_throws: deliberate failure in a static initialiser"),
+            std::string::npos)
+      << r.out;
+#else
   EXPECT_NE(r.out.find("killed the scanning process with SIGABRT"), std::string::npos) << r.out;
+#endif
   EXPECT_NE(r.out.find("bad_segfault  (enhancer"), std::string::npos) << r.out;
   const auto j = run_aie({"plugins", "--json", "--plugin-path", kBad});
   ASSERT_EQ(j.code, 0) << j.err;

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <functional>
 
+#include "aie/slam/module/loop_correction.hpp"
 #include "aie/slam/optimize/bundle_adjustment.hpp"
 #include "map_fixture.hpp"
 
@@ -164,6 +165,42 @@ TEST(GlobalBundleAdjustment, KeepsTheOriginFixed) {
   ba.solve(20, 0);
   ba.apply(row.map);
   EXPECT_TRUE(row.keyframes[0]->T_cw.isApprox(origin));
+}
+
+// The global BA after a loop is solved from a copy while tracking goes on: a
+// keyframe and a point made after the copy are not in it, and the update must
+// move them with their parent (reference) keyframe, so that they keep their
+// place relative to it (ORB-SLAM's mTcwBefGBA); otherwise they stay in the
+// frame the BA moved the map out of.
+TEST(GlobalBundleAdjustment, WhatWasAddedMeanwhileFollowsItsParent) {
+  RowMap row(4, 120, 0.3);
+  std::mt19937 rng(6);
+  for (int k = 2; k < 4; ++k) row.keyframes[k]->T_cw = test::perturbed(row.keyframes[k]->T_cw, 0.02, 0.5, rng);
+  BundleAdjuster ba;
+  ba.collect_global(row.map);
+  // Meanwhile: keyframe 4, a child of keyframe 3, and a point it made.
+  KeyFrame& parent = *row.keyframes[3];
+  auto child = std::make_shared<KeyFrame>(4, 0, row.fx.make_frame(4, test::row_pose(4), 0));
+  child->T_cw = test::row_pose(4) * test::row_pose(3).inverse() * parent.T_cw;
+  child->parent = row.keyframes[3];
+  parent.children[child->id] = child.get();
+  row.map.add_keyframe(child);
+  auto point = std::make_shared<MapPoint>(1000, 0, child->T_cw.inverse() * Eigen::Vector3d(0.1, -0.2, 5.0), child.get());
+  child->map_points[0] = point;
+  point->add_observation(child.get(), 0);
+  point->update_normal_and_depth();
+  row.map.add_point(point);
+  const Eigen::Isometry3d parent_before = parent.T_cw, child_in_parent = child->T_cw * parent.T_cw.inverse();
+  const Eigen::Vector3d point_in_child = child->T_cw * point->position;
+
+  ba.solve(5, 10);
+  const GlobalBaUpdate u = apply_global_ba(row.map, ba);
+  EXPECT_EQ(u.keyframes_propagated, 1);
+  EXPECT_EQ(u.points_propagated, 1);
+  EXPECT_GT(test::translation_error(parent.T_cw, parent_before), 0.005);  // the BA moved the parent
+  EXPECT_TRUE((child->T_cw * parent.T_cw.inverse()).isApprox(child_in_parent, 1e-9));
+  EXPECT_TRUE((child->T_cw * point->position).isApprox(point_in_child, 1e-9));
+  EXPECT_EQ(row.map.corrections, 1u);  // the map-health monitor compares no keyframes across it
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 // the first map's ground the two are merged into one, which then holds
 // nearly every frame, at an ATE within 2x that of the run without the
 // blackout (the target). In a corridor of look-alike places two
-// maps that share no place are merged today (the test is disabled).
+// maps that share no place are not merged.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -110,11 +110,12 @@ TEST(MapMergingEndToEnd, ABlackoutOnUnseenGroundIsMergedIntoOneMap) {
 // 1.2 m on the wall and the floor), with frames 120-179 black: the second
 // map starts 0.75 m on, on ground it has not seen but that looks like the
 // first map's ground a period back. The maps share no place, so no merge
-// is right; a merge here is a false one. It fails today (a merge of 594
-// Sim(3) inliers at scale 1.74, the ATE 1 m; the motion check passes it),
-// which is why Config::map_merging is off by default: run it with
-// --gtest_also_run_disabled_tests once merging has a guard for it.
-TEST(MapMergingEndToEnd, DISABLED_ARepetitiveCorridorMergesNothing) {
+// is right. Every geometric check and the motion check pass the look-alike
+// (594 Sim(3) inliers at scale 1.74, the ATE 1 m when it was merged); the
+// ratio test over places refuses it, as the query is also verified at a
+// place one period away, in the other map or in its own, with comparable
+// support (docs/design/0021-map-merging.md).
+TEST(MapMergingEndToEnd, ARepetitiveCorridorMergesNothing) {
   const double period = 1.2;
   const test::SyntheticRoom corridor = test::SyntheticRoom::repetitive_corridor(7.2, period, 5);
   const std::vector<StampedPose> truth = test::corridor_walk(400, kFps, 0.25);
@@ -124,8 +125,10 @@ TEST(MapMergingEndToEnd, DISABLED_ARepetitiveCorridorMergesNothing) {
   config.map_merging = true;
   const MergeRun r = run(corridor, truth, 120, 180, config);
   std::printf("corridor: %s\n", text(r).c_str());
-  EXPECT_EQ(r.stats.maps, 2) << text(r);
+  EXPECT_GE(r.stats.maps, 2) << text(r);
   EXPECT_TRUE(r.stats.merges.empty()) << text(r);
+  // Refused, not missed: the look-alike is found and passes the other checks.
+  EXPECT_GE(r.stats.merges_refused, 1) << text(r);
 }
 
 }  // namespace

@@ -178,48 +178,61 @@ std::vector<const KeyFrameDatabase::Candidate*> LoopDetector::consistent_candida
   return consistent;
 }
 
-std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, const Map& candidate_map, KeyFrame& current,
-                                                       KeyFrame& candidate) {
+std::optional<LoopDetector::Verified> LoopDetector::verify(KeyFrame& current, KeyFrame& candidate, bool record,
+                                                          uint64_t seed) {
   if (candidate.bad || !candidate.words || !candidate.features) return std::nullopt;
   // Bag-of-words matches of the current keyframe's points with those of the
   // candidate and its best neighbours (ORB-SLAM3's covisibility window): in
   // dark or turbid water one keyframe alone shares too few.
-  std::vector<std::shared_ptr<MapPoint>> matches12(current.size());
+  Verified v;
+  v.matches12.assign(current.size(), nullptr);
   std::vector<KeyFrame*> window = candidate.best_covisibles(kWindowNeighbours);
   window.insert(window.begin(), &candidate);
   for (const KeyFrame* kf : window) {
     if (kf->bad || !kf->words || !kf->features) continue;
     std::vector<std::shared_ptr<MapPoint>> found;
     search_by_bow(current, current.words->direct, *kf, kf->words->direct, found);
-    for (size_t i = 0; i < found.size() && i < matches12.size(); ++i)
-      if (found[i] && !matches12[i]) matches12[i] = found[i];
+    for (size_t i = 0; i < found.size() && i < v.matches12.size(); ++i)
+      if (found[i] && !v.matches12[i]) v.matches12[i] = found[i];
   }
   const int bow_matches = static_cast<int>(
-      std::count_if(matches12.begin(), matches12.end(), [](const auto& mp) { return mp != nullptr; }));
-  std::vector<int> keypoint;
-  std::vector<Sim3Match> matches = sim3_matches(current, candidate, matches12, keypoint);
-  if (log::enabled(log::Level::debug))
+      std::count_if(v.matches12.begin(), v.matches12.end(), [](const auto& mp) { return mp != nullptr; }));
+  std::vector<Sim3Match> matches = sim3_matches(current, candidate, v.matches12, v.keypoint);
+  if (record && log::enabled(log::Level::debug))
     log::writef(log::Level::debug, "loop candidate kf %llu for kf %llu: %d BoW matches, %zu between points",
                 static_cast<unsigned long long>(candidate.id), static_cast<unsigned long long>(current.id),
                 bow_matches, matches.size());
   if (static_cast<int>(matches.size()) < params_.min_bow_matches) return std::nullopt;
   Sim3RansacParams ransac;
   ransac.min_inliers = params_.min_sim3_inliers;
-  ransac.seed = params_.seed + 104729 * attempts_++;
+  ransac.seed = seed;
   const Sim3Estimate estimate = estimate_sim3_ransac(matches, *current.camera, *candidate.camera, ransac);
-  last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, estimate.inliers);
+  if (record) last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, estimate.inliers);
   if (!estimate.ok) return std::nullopt;
   // Only the inliers go on; the similarity finds the matches the words missed.
-  std::vector<std::shared_ptr<MapPoint>> guided(current.size());
+  v.guided.assign(current.size(), nullptr);
   for (size_t k = 0; k < matches.size(); ++k)
-    if (estimate.inlier[k]) guided[keypoint[k]] = matches12[keypoint[k]];
-  Sim3 S12 = estimate.S12;
-  search_by_sim3(current, candidate, guided, S12, kSim3SearchRadiusPx);
-  matches = sim3_matches(current, candidate, guided, keypoint);
-  std::vector<bool> inlier(matches.size(), true);
-  const int inliers = refine_sim3(matches, inlier, S12, *current.camera, *candidate.camera);
-  last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, inliers);
-  if (inliers < params_.min_sim3_inliers) return std::nullopt;
+    if (estimate.inlier[k]) v.guided[v.keypoint[k]] = v.matches12[v.keypoint[k]];
+  v.S12 = estimate.S12;
+  search_by_sim3(current, candidate, v.guided, v.S12, kSim3SearchRadiusPx);
+  v.matches = sim3_matches(current, candidate, v.guided, v.keypoint);
+  v.inlier.assign(v.matches.size(), true);
+  v.inliers = refine_sim3(v.matches, v.inlier, v.S12, *current.camera, *candidate.camera);
+  if (record) last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, v.inliers);
+  if (v.inliers < params_.min_sim3_inliers) return std::nullopt;
+  return v;
+}
+
+std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, const Map& candidate_map, KeyFrame& current,
+                                                       KeyFrame& candidate) {
+  std::optional<Verified> verified = verify(current, candidate, true, params_.seed + 104729 * attempts_++);
+  if (!verified) return std::nullopt;
+  const Sim3& S12 = verified->S12;
+  const int inliers = verified->inliers;
+  const std::vector<Sim3Match>& matches = verified->matches;
+  const std::vector<bool>& inlier = verified->inlier;
+  const std::vector<int>& keypoint = verified->keypoint;
+  const std::vector<std::shared_ptr<MapPoint>>& guided = verified->guided;
 
   LoopMatch loop;
   loop.loop_keyframe = candidate.shared_from_this();
@@ -246,9 +259,78 @@ std::optional<LoopMatch> LoopDetector::match_candidate(const Map& map, const Map
   if (params_.other_maps ? !continuous(map, candidate_map, current, loop.S_cw)
                          : !plausible(map, current, candidate, loop.S_cw)) {
     last_.refused_as_implausible = true;
+    last_.refusal = params_.other_maps ? "the motion check" : "the drift bound";
+    return std::nullopt;
+  }
+  // Merges only: the drift bound already refuses the look-alike loops.
+  if (params_.other_maps && ambiguous(map, candidate_map, current, candidate, loop)) {
+    last_.refused_as_implausible = true;
+    last_.refusal = "a rival place";
     return std::nullopt;
   }
   return loop;
+}
+
+LoopDetector::Rival LoopDetector::rival(const Map& map, KeyFrame& current, const std::unordered_set<uint64_t>& skip,
+                                        const Sim3& S_cw, double separation) {
+  std::vector<std::pair<double, KeyFrame*>> scored;
+  for (const auto& [id, kf] : map.keyframes())
+    if (!kf->bad && kf->words && kf->features && !skip.count(id))
+      scored.emplace_back(aie::place::score(current.words->bow, kf->words->bow), kf.get());
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  if (scored.size() > static_cast<size_t>(params_.rival_keyframes)) scored.resize(params_.rival_keyframes);
+  const Sim3 S_wc = S_cw.inverse();
+  Rival r;
+  r.checked = static_cast<int>(scored.size());
+  for (const auto& [score, kf] : scored) {
+    const std::optional<Verified> v = verify(current, *kf, false, params_.seed + 7919 + 104729 * rival_attempts_++);
+    if (!v || v->inliers <= r.inliers) continue;
+    const Sim3 S_wc_kf = (v->S12 * Sim3(kf->T_cw)).inverse();
+    const double shift = (S_wc_kf.t - S_wc.t).norm();
+    const double rotation = Eigen::AngleAxisd(S_wc_kf.R.transpose() * S_wc.R).angle();
+    if (shift <= separation && rotation <= params_.rival_rotation_deg * M_PI / 180.0) continue;  // the same place
+    r.inliers = v->inliers;
+    r.keyframe_id = kf->id;
+    r.shift_depths = separation > 0 ? shift * params_.rival_shift_depths / separation : 0;
+  }
+  return r;
+}
+
+bool LoopDetector::ambiguous(const Map& map, const Map& candidate_map, KeyFrame& current, const KeyFrame& candidate,
+                             const LoopMatch& match) {
+  if (params_.rival_keyframes <= 0) return false;
+  // The candidate's window gave the match itself, and the current keyframe's
+  // best neighbours see its own place: the rest are judged by the pose they
+  // give, as a neighbour of a wide view may also see a period further.
+  std::unordered_set<uint64_t> window{candidate.id, current.id};
+  for (const KeyFrame* kf : candidate.best_covisibles(kWindowNeighbours)) window.insert(kf->id);
+  std::unordered_set<uint64_t> around{current.id};
+  for (const KeyFrame* kf : current.best_covisibles(kWindowNeighbours)) around.insert(kf->id);
+  // A loop's: the current keyframe's every neighbour gives its pose before
+  // the correction, which the drift sets apart from the loop's.
+  if (!params_.other_maps)
+    for (const KeyFrame* kf : current.best_covisibles(-1)) window.insert(kf->id);
+  // Elsewhere in the candidate's map: a pose other than the match's.
+  const Rival there =
+      rival(candidate_map, current, window, match.S_cw, params_.rival_shift_depths * candidate.median_depth());
+  // In the current keyframe's own map (merge mode): a pose other than its own,
+  // i.e. its place repeats where it has been.
+  const Rival here = params_.other_maps ? rival(map, current, around, Sim3(current.T_cw),
+                                                params_.rival_shift_depths * current.median_depth())
+                                        : Rival();
+  const Rival& worst = here.inliers > there.inliers ? here : there;
+  last_.rival_inliers = worst.inliers;
+  const bool refused = worst.inliers >= params_.max_rival_ratio * match.sim3_inliers;
+  if (log::enabled(refused ? log::Level::info : log::Level::debug))
+    log::writef(refused ? log::Level::info : log::Level::debug,
+                "%s kf %llu with %llu (%d Sim(3) inliers): rival place in the %s map at kf %llu, %d inliers, %.2f "
+                "median depths away (%d + %d keyframes checked, the other map's rival %d)%s",
+                params_.other_maps ? "merge" : "loop", static_cast<unsigned long long>(current.id),
+                static_cast<unsigned long long>(candidate.id), match.sim3_inliers,
+                &worst == &here ? "own" : "candidate's", static_cast<unsigned long long>(worst.keyframe_id),
+                worst.inliers, worst.shift_depths, there.checked, here.checked,
+                (&worst == &here ? there : here).inliers, refused ? ": refused as ambiguous" : "");
+  return refused;
 }
 
 bool LoopDetector::continuous(const Map& active, const Map& other, const KeyFrame& current, const Sim3& S_cw) const {

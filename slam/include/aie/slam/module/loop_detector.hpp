@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <unordered_set>
 #include <vector>
 
 #include "aie/place/vocabulary.hpp"
@@ -69,6 +70,19 @@ struct LoopDetectorParams {
   // the time between them, plus min_shift_depths median scene depths.
   double max_speed_ratio = 2.0;
   double max_gap_speed_factor = 2.0;
+  // Merge mode, the ratio test over places (Lowe's, over where the match
+  // puts the camera): the rival_keyframes keyframes most alike by words of
+  // the candidate's map (outside the candidate's window) and of the current
+  // keyframe's own map (outside its best neighbours) are verified by Sim(3)
+  // too; one that puts the current camera elsewhere than the match does (or,
+  // in its own map, than its own pose), by more than rival_shift_depths
+  // median scene depths or rival_rotation_deg, is a rival place, and a merge
+  // whose best rival has max_rival_ratio of its inliers or more is refused
+  // as ambiguous. A repetitive scene supports several poses; a revisit, one.
+  int rival_keyframes = 10;
+  double rival_shift_depths = 0.25;
+  double rival_rotation_deg = 15;
+  double max_rival_ratio = 0.3;
 };
 
 // What the last detection did, for the log and the tests.
@@ -77,6 +91,8 @@ struct LoopDetection {
   int consistent = 0;           // with enough consistency
   int best_sim3_inliers = 0;    // over the consistent candidates
   bool refused_as_implausible = false;  // geometry passed, the correction did not (merge: the motion did not)
+  const char* refusal = "";             // which check refused it, when one did
+  int rival_inliers = 0;                // the rival place's, when a match was tested for one
 };
 
 class LoopDetector {
@@ -108,6 +124,35 @@ class LoopDetector {
   // The candidates whose group continues one for params_.consistency
   // keyframes in a row; keeps this keyframe's groups for the next.
   std::vector<const KeyFrameDatabase::Candidate*> consistent_candidates(const std::vector<CandidateGroup>& groups);
+  // A candidate's Sim(3) verified: bag-of-words matches with its covisibility
+  // window, RANSAC, guided search and refinement (inliers >= min_sim3_inliers).
+  struct Verified {
+    std::vector<std::shared_ptr<MapPoint>> matches12;  // per current keypoint, from the words
+    std::vector<std::shared_ptr<MapPoint>> guided;     // the RANSAC inliers and the guided search's
+    std::vector<Sim3Match> matches;                    // of guided, as the cameras see them
+    std::vector<int> keypoint;                         // each match's current keypoint
+    std::vector<bool> inlier;                          // after the refinement
+    Sim3 S12;
+    int inliers = 0;
+  };
+  // `record`: into last() and the debug log. Caller holds both keyframes' maps' mutexes.
+  std::optional<Verified> verify(KeyFrame& current, KeyFrame& candidate, bool record, uint64_t seed)
+      AIE_REQUIRES(map_data);
+  // The best-supported Sim(3) of `current` against the keyframes of `map`
+  // (the rival_keyframes most alike by words, but those in `skip`) that puts
+  // the camera more than `separation` from, or turned from, where S_cw does.
+  struct Rival {
+    int inliers = 0;
+    uint64_t keyframe_id = 0;
+    double shift_depths = 0;  // how far it puts the camera, in median depths
+    int checked = 0;
+  };
+  Rival rival(const Map& map, KeyFrame& current, const std::unordered_set<uint64_t>& skip, const Sim3& S_cw,
+              double separation) AIE_REQUIRES(map_data);
+  // The ratio test over places (LoopDetectorParams::max_rival_ratio), in the
+  // candidate's map and, for a merge, in the current keyframe's own `map`.
+  bool ambiguous(const Map& map, const Map& candidate_map, KeyFrame& current, const KeyFrame& candidate,
+                 const LoopMatch& match) AIE_REQUIRES(map_data);
   // Caller holds the mutexes of the keyframes' maps (both, for a merge).
   std::optional<LoopMatch> match_candidate(const Map& map, const Map& candidate_map, KeyFrame& current,
                                            KeyFrame& candidate) AIE_REQUIRES(map_data);
@@ -125,6 +170,7 @@ class LoopDetector {
   bool has_loop_ = false;
   uint64_t last_loop_keyframe_id_ = 0;
   uint64_t attempts_ = 0;  // seeds the RANSAC of each candidate
+  uint64_t rival_attempts_ = 0;  // and of each rival, apart, so that the accepted matches keep their seeds
   LoopDetection last_;
 };
 

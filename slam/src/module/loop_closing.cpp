@@ -227,9 +227,9 @@ bool LoopClosing::try_merge(const Job& job) {
   }
   const LoopDetection& d = merge_detector_.last();
   if (d.candidates > 0 && log::enabled(log::Level::debug))
-    log::writef(log::Level::debug, "merge query kf %llu: %d candidates, %d consistent, best Sim(3) %d inliers%s",
+    log::writef(log::Level::debug, "merge query kf %llu: %d candidates, %d consistent, best Sim(3) %d inliers%s%s",
                 static_cast<unsigned long long>(job.keyframe->id), d.candidates, d.consistent, d.best_sim3_inliers,
-                d.refused_as_implausible ? ", refused by the motion check" : "");
+                d.refused_as_implausible ? ", refused by " : "", d.refused_as_implausible ? d.refusal : "");
   if (d.refused_as_implausible) ++merges_refused_;
   if (!match) return false;
   const std::shared_ptr<Map>& other = match->loop_map;

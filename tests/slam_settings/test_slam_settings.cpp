@@ -65,7 +65,7 @@ const std::vector<Expected>& every_key() {
       {"vocabulary", "\"" + shipped_vocabulary() + "\"",
        [](const Config& c) { return c.vocabulary == shipped_vocabulary(); }},
       {"loop_closing", "false", [](const Config& c) { return !c.loop_closing; }},
-      {"map_merging", "true", [](const Config& c) { return c.map_merging; }},
+      {"map_merging", "false", [](const Config& c) { return !c.map_merging; }},
       {"loop_global_ba", "false", [](const Config& c) { return !c.loop_global_ba; }},
       {"detect_map_collapse", "false", [](const Config& c) { return !c.detect_map_collapse; }},
       {"live_camera", "true", [](const Config& c) { return !c.wait_for_local_mapping; }},

@@ -107,10 +107,9 @@ struct Config {
   // bound, and the camera's motion continuous across the maps); one
   // recognised there is merged into the active map by a Sim(3), a welding BA
   // and an essential-graph optimisation, so a map split by a tracking loss
-  // becomes one again (docs/design/0021-map-merging.md). Off by default: in
-  // a corridor of look-alike places it merges two maps that share no place,
-  // which nothing but the drift bound of a loop could tell apart.
-  bool map_merging = false;
+  // becomes one again (docs/design/0021-map-merging.md). A merge is refused
+  // where another place of either map also verifies (a repetitive seabed).
+  bool map_merging = true;
   // Localisation only (ORB-SLAM3's mode, for a loaded atlas: System::adopt_atlas):
   // no keyframe is made, so local mapping has nothing to do, a lost camera
   // relocalises for as long as it takes instead of starting a new map, and

@@ -115,8 +115,14 @@ TEST(RunE2E, BaselineWritesEveryOutputAndTracksTheLoop) {
   EXPECT_EQ(metrics.value("maps", -1), 1) << metrics;
   for (const char* key : {"frames_tracked", "init_time_s", "tracking_duration_s", "keyframes", "map_points", "fps",
                           "peak_rss_mb", "ate_rms", "ate_mean", "scale_drift", "init_rotation_error_deg",
-                          "init_direction_error_deg", "loops_closed", "loops_refused", "loop_closing_s"})
+                          "init_direction_error_deg", "loops_closed", "loops_refused", "loop_closing_s", "global_bas",
+                          "global_bas_aborted", "global_ba_s", "merges", "merges_refused"})
     EXPECT_TRUE(metrics.contains(key) && metrics[key].is_number()) << key << " in " << metrics;
+  // The loop thread's settings as the run used them: both on by default.
+  EXPECT_TRUE(metrics.value("loop_global_ba", false)) << metrics;
+  EXPECT_TRUE(metrics.value("map_merging", false)) << metrics;
+  for (const char* key : {"loop_events", "global_ba_events", "merge_events"})
+    EXPECT_TRUE(metrics.contains(key) && metrics[key].is_array()) << key << " in " << metrics;
   // frames.csv: a header and one row per frame.
   std::ifstream csv((out / "frames.csv").string());
   std::string line;

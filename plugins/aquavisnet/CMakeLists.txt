@@ -1,5 +1,6 @@
 # AquaVisNet: the environment classifier (paper, Section 3).
 #   aie_aquavisnet_core   ONNX writer/reader, labelled-folder datasets (no libtorch)
+#   aie_aquavisnet_load   the plugin's model loader and its checks (shared with tests/fuzz)
 #   aquavisnet            the inference plugin (OpenCV DNN; no libtorch at run time)
 #   aie_aquavisnet_train  training with libtorch, only when Torch is found
 
@@ -24,9 +25,18 @@ target_include_directories(aie_aquavisnet_core
   PRIVATE ${AQV_PROTO_OUT})
 target_link_libraries(aie_aquavisnet_core PUBLIC ${OpenCV_LIBS} protobuf::libprotobuf)
 
+# How the plugin reads a user's model file and refuses what is not an
+# AquaVisNet: a library of its own, so that the fuzz target runs the same code.
+# No generated Protobuf code in it: the plugin is unloaded and loaded again,
+# and a generated file registers itself once per process.
+add_library(aie_aquavisnet_load STATIC src/load_model.cpp)
+target_include_directories(aie_aquavisnet_load PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(aie_aquavisnet_load PUBLIC opencv_core opencv_dnn)
+set_target_properties(aie_aquavisnet_load PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 aie_add_builtin_plugin(aquavisnet SOURCES aquavisnet_plugin.cpp)
 target_include_directories(aquavisnet PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(aquavisnet PRIVATE opencv_core opencv_imgproc opencv_dnn ${CMAKE_DL_LIBS})
+target_link_libraries(aquavisnet PRIVATE aie_aquavisnet_load opencv_core opencv_imgproc opencv_dnn ${CMAKE_DL_LIBS})
 
 # The shipped model travels with the plugin: build/plugins/models/ and
 # <libdir>/aie/plugins/models/, where the plugin looks by default.

@@ -10,6 +10,7 @@
 
 #include <opencv2/dnn.hpp>
 
+#include "aie/aquavisnet/load_model.hpp"
 #include "aie/aquavisnet/model.hpp"
 #include "aie/aquavisnet/smoothing.hpp"
 #include "aie/sdk/opencv.hpp"
@@ -52,44 +53,14 @@ fs::path resolve_model(const std::string& given) {
   throw ParamError(ParamError::Kind::Range, "aquavisnet: model file not found (tried " + list + ")");
 }
 
-// Loads the model and proves it is an AquaVisNet: takes 1x3x128x128, gives
-// four probabilities. Anything else is refused with the reason.
+// Loads the model and proves it is an AquaVisNet (load_model.hpp); a
+// refusal is a parameter out of range, its message naming the file.
 cv::dnn::Net load_checked(const fs::path& path) {
-  cv::dnn::Net net;
   try {
-    net = cv::dnn::readNetFromONNX(path.string());
-  } catch (const cv::Exception& e) {
-    throw ParamError(ParamError::Kind::Range,
-                     "aquavisnet: '" + path.string() + "' is not a readable ONNX model: " + e.err);
+    return aie::aquavisnet::load_checked_model(path);
+  } catch (const aie::aquavisnet::ModelError& e) {
+    throw ParamError(ParamError::Kind::Range, e.what());
   }
-  if (net.empty()) throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() + "' holds an empty network");
-  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-  const int shape[] = {1, aie::aquavisnet::kInputChannels, aie::aquavisnet::kInputSize, aie::aquavisnet::kInputSize};
-  cv::Mat probe(4, shape, CV_32F, cv::Scalar(0.5));
-  cv::Mat out;
-  try {
-    net.setInput(probe);
-    out = net.forward();
-  } catch (const cv::Exception& e) {
-    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
-                                                  "' does not run on a 1x3x128x128 input (AquaVisNet's input): " + e.err);
-  }
-  if (out.total() != static_cast<size_t>(aie::aquavisnet::kNumClasses) || out.depth() != CV_32F)
-    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() + "' outputs " +
-                                                  std::to_string(out.total()) + " values; AquaVisNet outputs 4 class probabilities");
-  double sum = 0.0;
-  for (int i = 0; i < aie::aquavisnet::kNumClasses; ++i) {
-    const float v = out.ptr<float>()[i];
-    if (!std::isfinite(v) || v < 0.0f || v > 1.0f)
-      throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
-                                                    "' does not output probabilities (missing Softmax?)");
-    sum += v;
-  }
-  if (std::fabs(sum - 1.0) > 1e-3)
-    throw ParamError(ParamError::Kind::Range, "aquavisnet: '" + path.string() +
-                                                  "' outputs values that do not sum to 1 (missing Softmax?)");
-  return net;
 }
 
 class AquaVisNet : public aie::sdk::Classifier {

@@ -1,8 +1,8 @@
 # libFuzzer targets for the readers of what a user hands the tools: the
 # mission parser, the camera YAML reader, the dataset index readers (TUM
 # rgb.txt, EuRoC data.csv), the trajectory reader of `aie eval`, the map
-# file reader of `aie run --load-map` and the place-recognition vocabulary
-# reader. Built only
+# file reader of `aie run --load-map`, the place-recognition vocabulary
+# reader and the aquavisnet plugin's model loader. Built only
 # by a compiler with -fsanitize=fuzzer (clang); scripts/fuzz makes such a
 # build (build-fuzz/, the libraries instrumented with fuzzer-no-link, ASan and
 # UBSan) and runs each for a bounded time. Inputs that once failed live in
@@ -22,7 +22,8 @@ set(AIE_FUZZ_TARGETS
   "fuzz_dataset_index|aie_dataset|tests/fixtures/datasets/*/rgb.txt,tests/fixtures/datasets/*/mav0/cam0/data.csv"
   "fuzz_trajectory|aie_eval|tests/fixtures/trajectories/*"
   "fuzz_map_file|aie_slam_io|tests/fixtures/maps/*.aiemap"
-  "fuzz_vocabulary_load|aie_place|tests/fixtures/vocabulary/*.aievoc")
+  "fuzz_vocabulary_load|aie_place|tests/fixtures/vocabulary/*.aievoc"
+  "fuzz_onnx_model|aie_aquavisnet_load|plugins/aquavisnet/models/*.onnx,tests/fixtures/onnx/*.onnx")
 
 # Every target's harness, with a main of its own that feeds it the files
 # given on the command line: the regressions run as unit tests under gcc too.

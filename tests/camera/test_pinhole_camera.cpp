@@ -8,6 +8,8 @@
 #include <cmath>
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -214,15 +216,15 @@ TEST(CameraYaml, AFileThatIsNotAMapOfKeysIsRefusedNamingIt) {
   std::remove(path.c_str());
 }
 
-// OpenCV's YAML parser loops for ever after a first document that ends before
-// the file (a marker followed by more than comments, or a root that is no
-// map; found by fuzz_camera_yaml); such a file is refused naming its line, and
-// one map with its markers loads.
-TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
+// OpenCV's YAML parser loops for ever on files of no camera's shape (a second
+// document, a line at the margin that is no key; each found by
+// fuzz_camera_yaml); such a file is refused naming its line, and one map with
+// its markers loads.
+TEST(CameraYaml, AFileOfNoCameraShapeIsRefusedNamingTheLine) {
   const std::string path = std::string(AIE_BINARY_DIR) + "/test_camera_documents.yaml";
   const auto write = [&](const std::string& text) {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    std::fputs(text.c_str(), f);
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    std::fwrite(text.data(), 1, text.size(), f);
     std::fclose(f);
   };
   const std::string keys =
@@ -232,7 +234,13 @@ TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
            {"%YAML:1.\n----e\n----\n", "line 2"},  // its first document is no map
            {"%YAML:1.0\n---\n- 1\n'--\n-\n", "line 3"},
            {"%YAML:1.0\n---\n" + keys + "...\n-\n", "line 11"},
-           {"%YAML:1.0\n---\n" + keys + "# end\n---\nCamera.fx: 500\n", "line 12"}}) {
+           {"%YAML:1.0\n---\n" + keys + "# end\n---\nCamera.fx: 500\n", "line 12"},
+           {"%YAML:1.0\n---fx: a\"\n--B-S pre-\"\n", "line 2"},  // hung OpenCV in CI
+           {"%YAML:1.0\n" + keys + "--B-S pre-\"\n", "line 9"},
+           {"%YAML:1.0\n" + keys + "# ORB- A-" + std::string(1, '\0') + "--+\n", "line 9"},
+           {"%YAML:1.0\n  Camera.fx: 450\n", "line 2"},
+           {"%YAML:1.0\n" + keys + "Camera.k1:-0.2\n", "line 9"},
+           {"%YAML:1.0\n" + keys + "Tlr: !!opencv-matrix\n  - 1\n", "line 10"}}) {
     write(text);
     for (const auto& load : {+[](const std::string& p) { aie::camera::load_camera_yaml(p); },
                              +[](const std::string& p) { aie::camera::load_orbslam_settings(p); }}) {
@@ -247,6 +255,50 @@ TEST(CameraYaml, ASecondYamlDocumentIsRefusedNamingTheLine) {
   write("%YAML:1.0\n---\n" + keys + "...\n# the end\n\n");
   EXPECT_DOUBLE_EQ(aie::camera::load_camera_yaml(path).fx, 450);
   std::remove(path.c_str());
+}
+
+// The shape check refuses no real camera file: the ones the project ships,
+// the independent sequences', and one OpenCV writes with a matrix, a list and
+// CRLF line ends.
+TEST(CameraYaml, EveryRealCameraFileHasTheShape) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files = {fs::path(AIE_SOURCE_DIR) / "config/cameras/bluerov2_pool.yaml",
+                                 fs::path(AIE_SOURCE_DIR) / "data/demo/sequence/camera.yaml"};
+  for (const char* f : {"orbslam3_old.yaml", "orbslam3_v1.yaml", "orbslam3_settings.yaml"}) files.push_back(kFixtures + f);
+  for (const auto& d : fs::directory_iterator(fs::path(AIE_SOURCE_DIR) / "tests/fixtures/datasets"))
+    if (fs::exists(d.path() / "camera.yaml")) files.push_back(d.path() / "camera.yaml");
+  const fs::path shared = fs::path(AIE_SHARED_DATA_DIR) / "sequences";
+  if (fs::is_directory(shared))
+    for (const auto& d : fs::directory_iterator(shared))
+      if (fs::exists(d.path() / "camera.yaml")) files.push_back(d.path() / "camera.yaml");
+  // OpenCV cannot write a dotted key, so it writes the matrix and the list and
+  // the camera's keys follow them.
+  const std::string written = std::string(AIE_BINARY_DIR) + "/test_camera_opencv_written.yaml";
+  {
+    cv::FileStorage out(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    out << "Tbc" << cv::Mat(cv::Matx34d(1, 0, 0, -0.5, 0, 1, 0, 0.25, 0, 0, 1, 0));
+    out << "Sizes" << std::vector<int>{1, -2, 3};
+    std::ofstream(written, std::ios::binary)
+        << out.releaseAndGetString()
+        << "Camera.fx: 450.\nCamera.fy: 450.\nCamera.cx: 320.\nCamera.cy: 240.\nCamera.width: 640\n"
+           "Camera.height: 480\nCamera.fps: 20\nCamera.k1: -0.05\n";
+  }
+  files.push_back(written);
+  std::string text;
+  {
+    std::ifstream in(written, std::ios::binary);
+    for (std::string line; std::getline(in, line);) text += line + "\r\n";
+  }
+  const std::string crlf = std::string(AIE_BINARY_DIR) + "/test_camera_crlf.yaml";
+  std::ofstream(crlf, std::ios::binary) << text;
+  files.push_back(crlf);
+  for (const auto& f : files) {
+    SCOPED_TRACE(f.string());
+    EXPECT_NO_THROW(aie::camera::load_camera_yaml(f.string()));
+  }
+  EXPECT_DOUBLE_EQ(aie::camera::load_camera_yaml(crlf).k1, -0.05);
+  std::remove(written.c_str());
+  std::remove(crlf.c_str());
 }
 
 // The real lenses of the fixtures and the paper load without a warning; what

@@ -113,6 +113,12 @@ inline cv::FileStorage open_yaml(const std::string& path) {
       throw std::runtime_error("camera calibration " + path + ": cannot be opened as YAML");
   } catch (const cv::Exception& e) {
     throw std::runtime_error("camera calibration " + path + ": not valid YAML (" + e.msg + ")");
+  } catch (const std::runtime_error&) {
+    throw;  // ours, naming the file
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets the standard library's errors out (a fuzzed
+    // file made it throw std::length_error).
+    throw std::runtime_error("camera calibration " + path + ": not valid YAML (" + e.what() + ")");
   }
   // OpenCV asserts (cv::Exception) on a key looked up in anything but a map.
   if (!fs.root().isMap())

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <iomanip>
+#include <iterator>
+#include <map>
 #include <iostream>
 #include <sstream>
 
@@ -174,6 +176,69 @@ void fill_summary(const aie::slam::Stats& stats, const aie::slam::Config& cfg, c
     sum.localised_after_s = stats.relocalisations.front().timestamp - loop.first_timestamp;
 }
 
+// The loops' and merges' keyframes with their timestamps. The matched
+// keyframe is an old one that the event does not report the time of: the
+// final atlas has it, unless culling removed it since; then its nearest live
+// keyframe by id stands in (ids are handed out in frame order).
+void fill_place_events(const aie::slam::Stats& stats, const aie::slam::System* slam, RunSummary& sum) {
+  sum.loop_events.clear();
+  sum.merge_events.clear();
+  if (stats.loops.empty() && stats.merges.empty()) return;
+  std::map<uint64_t, double> kf_time;
+  if (slam) {
+    try {
+      for (const auto& m : slam->export_atlas().maps)
+        for (const auto& k : m.keyframes) kf_time[k.id] = k.timestamp;
+    } catch (const std::exception& e) {
+      std::cerr << "aie run: the keyframes of the loops cannot be read: " << e.what() << '\n';
+    }
+  }
+  auto fill_match = [&](PlaceEvent& e) {
+    e.match_timestamp = std::nan("");
+    e.match_timestamp_exact = false;
+    if (kf_time.empty()) return;
+    auto it = kf_time.lower_bound(e.match_keyframe_id);
+    if (it != kf_time.end() && it->first == e.match_keyframe_id) {
+      e.match_timestamp = it->second;
+      e.match_timestamp_exact = true;
+      return;
+    }
+    if (it == kf_time.end() || (it != kf_time.begin() && e.match_keyframe_id - std::prev(it)->first <= it->first - e.match_keyframe_id))
+      --it;
+    e.match_timestamp = it->second;
+  };
+  for (const auto& l : stats.loops) {
+    PlaceEvent e;
+    e.timestamp = l.timestamp;
+    e.keyframe_id = l.keyframe_id;
+    e.match_keyframe_id = l.loop_keyframe_id;
+    e.inliers = l.inliers;
+    e.matches = l.matches;
+    e.scale = l.scale;
+    fill_match(e);
+    sum.loop_events.push_back(e);
+  }
+  for (const auto& g : stats.merges) {
+    PlaceEvent e;
+    e.timestamp = g.timestamp;
+    e.keyframe_id = g.keyframe_id;
+    e.match_keyframe_id = g.merge_keyframe_id;
+    e.inliers = g.inliers;
+    e.matches = g.matches;
+    e.scale = g.scale;
+    fill_match(e);
+    sum.merge_events.push_back(e);
+  }
+}
+
+void add_match_time(JsonObject& e, const char* key, const PlaceEvent& p) {
+  if (std::isnan(p.match_timestamp))
+    e.raw(key, "null");
+  else
+    e.add(key, p.match_timestamp);
+  e.add(std::string(key) + "_exact", p.match_timestamp_exact);
+}
+
 // metrics.json up to the ground truth's figures.
 JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoopResult& loop,
                        const aie::slam::Stats& stats, const RunSummary& sum) {
@@ -241,7 +306,8 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("collapse_events", collapses);
   // Loops closed in a map (docs/design/0018-loop-closing.md).
   std::vector<std::string> loops;
-  for (const auto& l : stats.loops) {
+  for (size_t i = 0; i < stats.loops.size(); ++i) {
+    const auto& l = stats.loops[i];
     JsonObject e;
     e.add("timestamp", l.timestamp)
         .add("keyframe_id", static_cast<unsigned long long>(l.keyframe_id))
@@ -250,6 +316,7 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
         .add("inliers", l.inliers)
         .add("matches", l.matches)
         .add("scale", l.scale);
+    if (i < sum.loop_events.size()) add_match_time(e, "loop_keyframe_timestamp", sum.loop_events[i]);
     loops.push_back(e.str());
   }
   m.add("loop_closing", cfg.loop_closing)
@@ -282,7 +349,8 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
       .add("global_ba_events", global_bas);
   // Maps merged into the active one (docs/design/0021-map-merging.md).
   std::vector<std::string> merges;
-  for (const auto& g : stats.merges) {
+  for (size_t i = 0; i < stats.merges.size(); ++i) {
+    const auto& g = stats.merges[i];
     JsonObject e;
     e.add("timestamp", g.timestamp)
         .add("keyframe_id", static_cast<unsigned long long>(g.keyframe_id))
@@ -294,6 +362,7 @@ JsonObject run_metrics(const OpenedRun& run, const RunOptions& o, const FrameLoo
         .add("scale", g.scale)
         .add("keyframes_moved", g.keyframes_moved)
         .add("points_fused", g.points_fused);
+    if (i < sum.merge_events.size()) add_match_time(e, "merge_keyframe_timestamp", sum.merge_events[i]);
     merges.push_back(e.str());
   }
   m.add("map_merging", cfg.map_merging && cfg.loop_closing)
@@ -463,6 +532,7 @@ void write_outputs(OpenedRun& run, const FrameLoopResult& loop, const RunOptions
     });
 
   fill_summary(stats, cfg, run, loop, sum);
+  fill_place_events(stats, slam_readable ? run.slam.get() : nullptr, sum);
   JsonObject m = run_metrics(run, o, loop, stats, sum);
   if (!run.sequence->groundtruth_path().empty())
     evaluate_against_ground_truth(*run.sequence, traj, kf_traj, largest.id, sum, m);

@@ -72,6 +72,23 @@ struct RunOptions {
   const std::atomic<int>* stop_signal = nullptr;
 };
 
+// A loop closed or a map merged: the keyframe that recognised the place and
+// the earlier keyframe it matched, with both timestamps, so that a caller
+// with ground truth can tell a true place from a look-alike
+// (aie::eval::judge_same_place).
+struct PlaceEvent {
+  double timestamp = 0;        // of the recognising keyframe
+  uint64_t keyframe_id = 0;
+  uint64_t match_keyframe_id = 0;
+  // Of the matched keyframe, from the final atlas; NaN when it was culled
+  // after the event (match_timestamp_exact false: then the nearest live
+  // keyframe's by id, ids growing with time, or NaN when none is left).
+  double match_timestamp = 0;
+  bool match_timestamp_exact = true;
+  int inliers = 0, matches = 0;
+  double scale = 1;
+};
+
 struct RunSummary {
   std::string metrics_json;  // what metrics.json holds
   // The frame loop reached the end of the sequence or max_frames; else
@@ -109,6 +126,7 @@ struct RunSummary {
   // or the time limit), by plugin ("unidentified" when none was named).
   std::map<std::string, int64_t> contained_plugin_failures;
   std::vector<std::pair<double, std::string>> frame_labels;  // (timestamp, label) per labelled frame
+  std::vector<PlaceEvent> loop_events, merge_events;  // in order (metrics.json's loop_events, merge_events)
 };
 
 // A run that gives no result. status says which kind (bad_input before the

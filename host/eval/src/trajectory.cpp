@@ -191,4 +191,21 @@ Trajectory read_trajectory(const std::string& path) {
   throw std::runtime_error("trajectory " + path + ": no poses");
 }
 
+const StampedPose* pose_near(const Trajectory& tr, double ts, double max_dt) {
+  const auto& p = tr.poses;
+  if (!std::isfinite(ts)) return nullptr;
+  auto it = std::lower_bound(p.begin(), p.end(), ts, [](const StampedPose& a, double t) { return a.timestamp < t; });
+  const StampedPose* best = nullptr;
+  double best_dt = max_dt;
+  for (auto c : {it, it == p.begin() ? it : it - 1}) {
+    if (c == p.end()) continue;
+    const double dt = std::abs(c->timestamp - ts);
+    if (dt <= best_dt) {
+      best_dt = dt;
+      best = &*c;
+    }
+  }
+  return best;
+}
+
 }  // namespace aie::eval

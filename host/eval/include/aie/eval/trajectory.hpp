@@ -22,6 +22,10 @@ struct Trajectory {
   bool empty() const { return poses.empty(); }
 };
 
+// The pose nearest in time to `timestamp`, if one lies within max_dt
+// seconds (the truth of an event that happened at a frame); else null.
+const StampedPose* pose_near(const Trajectory& trajectory, double timestamp, double max_dt = 0.02);
+
 // TUM RGB-D format: "timestamp tx ty tz qx qy qz qw" per line, '#' comments.
 // Throws std::runtime_error naming path:line for a malformed line, a
 // non-finite number, a zero quaternion or timestamps out of order.

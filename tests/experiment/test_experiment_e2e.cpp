@@ -40,6 +40,6 @@ TEST(ExperimentE2E, SimulatesRunsAndWritesTheResults) {
   EXPECT_TRUE(rows[0].run.has_ate);  // the simulator writes the ground truth
   EXPECT_TRUE(fs::is_regular_file(out / "sequences" / "normal" / "rgb.txt"));
   EXPECT_TRUE(fs::is_regular_file(out / "runs" / "normal__baseline" / "trajectory.txt"));
-  EXPECT_EQ(read(out / "results.md"), aie::experiment::markdown_table(rows));
+  EXPECT_EQ(read(out / "results.md"), aie::experiment::markdown_table(rows) + "\n" + aie::experiment::markdown_places(rows));
   EXPECT_EQ(read(out / "results.json"), aie::experiment::to_json(rows) + "\n");
 }

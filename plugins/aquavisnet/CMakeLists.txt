@@ -29,7 +29,7 @@ target_link_libraries(aie_aquavisnet_core PUBLIC ${OpenCV_LIBS} protobuf::libpro
 # AquaVisNet: a library of its own, so that the fuzz target runs the same code.
 # No generated Protobuf code in it: the plugin is unloaded and loaded again,
 # and a generated file registers itself once per process.
-add_library(aie_aquavisnet_load STATIC src/load_model.cpp)
+add_library(aie_aquavisnet_load STATIC src/load_model.cpp src/onnx_check.cpp)
 target_include_directories(aie_aquavisnet_load PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(aie_aquavisnet_load PUBLIC opencv_core opencv_dnn)
 set_target_properties(aie_aquavisnet_load PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -108,6 +108,38 @@ TEST(AquaVisNetPlugin, RefusesMissingCorruptAndWrongModelsWithTheReason) {
   fs::remove_all(dir);
 }
 
+// The loader holds a model to Table 1's shape before OpenCV's importer reads
+// it (plugins/aquavisnet/src/onnx_check.hpp): OpenCV 4.6 crashes on some valid
+// Protobuf. Each refusal names the file and what is wrong.
+TEST(AquaVisNetPlugin, RefusesModelsNotShapedLikeTable1BeforeOpenCvReadsThem) {
+  const fs::path fixtures = fs::path(AIE_SOURCE_DIR) / "tests" / "fixtures" / "onnx";
+  const auto refusal = [&](const std::string& file) {
+    AbiInstance inst(aquavisnet(), params_with({text("model", (fixtures / file).string())}));
+    EXPECT_FALSE(inst.ok()) << file;
+    EXPECT_EQ(inst.created().status, AIE_ERR_OUT_OF_RANGE) << file;
+    EXPECT_NE(inst.created().error.find(file), std::string::npos) << inst.created().error;
+    return inst.created().error;
+  };
+  // What OpenCV 4.6 crashed on (found by fuzz_onnx_model): the first Conv's
+  // weights and bias are named by no initializer.
+  EXPECT_NE(refusal("tiny_conv_weights_given_by_nothing.onnx")
+                .find("is not an AquaVisNet ONNX model: node 0 (Conv 'conv1') takes input 1 'conv1.weight' that is no "
+                      "initializer"),
+            std::string::npos);
+  EXPECT_NE(refusal("tiny_one_channel_input.onnx").find("has 1 in dimension 1; AquaVisNet takes [N,3,128,128]"),
+            std::string::npos);
+  EXPECT_NE(refusal("not_onnx.onnx").find("is not a readable ONNX model"), std::string::npos);
+  // Passes the shape check, runs, but gives no probabilities.
+  EXPECT_NE(refusal("tiny_no_softmax.onnx").find("missing Softmax"), std::string::npos);
+}
+
+TEST(AquaVisNetPlugin, LoadsASmallModelOfTable1sOperators) {
+  const fs::path model = fs::path(AIE_SOURCE_DIR) / "tests" / "fixtures" / "onnx" / "tiny_aquavisnet.onnx";
+  AbiInstance inst(aquavisnet(), params_with({text("model", model.string()), integer("window", 1)}));
+  ASSERT_TRUE(inst.ok()) << inst.created().error;
+  EXPECT_NEAR(sum_of(inst.classify(synthetic_scene(3))), 1.0, 1e-5);
+}
+
 TEST(AquaVisNetPlugin, EveryNthFrameRunsTheNetworkAndHoldsTheLabelBetween) {
   const fs::path dir = temp_dir("every_n");
   aie::aquavisnet::write_onnx(aie::aquavisnet::random_weights(5), (dir / "m.onnx").string());

@@ -6,11 +6,28 @@
 #include <cstdlib>
 #include <string>
 
+#include <opencv2/core/utils/logger.hpp>
+
 #include "aie/aquavisnet/load_model.hpp"
 #include "aie/aquavisnet/model.hpp"
 #include "fuzz_common.hpp"
 
+// AddressSanitizer holds 256 MB of freed memory back by default; OpenCV's
+// importer frees and allocates so much per model that every run then faults
+// in fresh pages (3.6 ms of a 4.7 ms read of a small model). OpenCV is not
+// instrumented, so the quarantine catches nothing there; 16 MB still covers
+// this harness's and the loader's own frees.
+extern "C" const char* __asan_default_options() { return "quarantine_size_mb=16"; }
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  // OpenCV's log of each refused node and its worker threads cost more than
+  // a small model's forward pass; neither changes what is loaded.
+  static const bool quiet = [] {
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    cv::setNumThreads(1);
+    return true;
+  }();
+  (void)quiet;
   const auto path = aie::fuzz::scratch() / "model.onnx";
   aie::fuzz::write_input(path, data, size);
   try {

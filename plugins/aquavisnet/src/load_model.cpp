@@ -1,15 +1,51 @@
 #include "aie/aquavisnet/load_model.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <vector>
 
 #include "aie/aquavisnet/model.hpp"
+#include "onnx_check.hpp"
 
 namespace aie::aquavisnet {
 
+namespace {
+
+// Far above any Table 1 model (14.8 MB): a bigger file is something else,
+// and is not read into memory.
+constexpr std::uintmax_t kMaxModelBytes = std::uintmax_t{1} << 30;
+
+std::vector<char> read_model_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw ModelError("aquavisnet: '" + path.string() + "' cannot be read: " + ec.message());
+  if (size > kMaxModelBytes)
+    throw ModelError("aquavisnet: '" + path.string() + "' is " + std::to_string(size) +
+                     " bytes, more than any AquaVisNet model (at most 1 GiB are read)");
+  std::vector<char> bytes(static_cast<size_t>(size));
+  std::ifstream f(path, std::ios::binary);
+  if (!f || !f.read(bytes.data(), static_cast<std::streamsize>(bytes.size())) || f.peek() != EOF)
+    throw ModelError("aquavisnet: '" + path.string() + "' cannot be read (or changed while it was read)");
+  return bytes;
+}
+
+}  // namespace
+
 cv::dnn::Net load_checked_model(const std::filesystem::path& path) {
+  // OpenCV's importer sees only what has AquaVisNet's shape (onnx_check.hpp),
+  // from the bytes checked, not from the file read a second time.
+  const std::vector<char> bytes = read_model_file(path);
+  bool readable = true;
+  const std::string problem =
+      onnx_shape_problem(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), readable);
+  if (!problem.empty())
+    throw ModelError("aquavisnet: '" + path.string() +
+                     (readable ? "' is not an AquaVisNet ONNX model: " : "' is not a readable ONNX model: ") + problem);
   cv::dnn::Net net;
   try {
-    net = cv::dnn::readNetFromONNX(path.string());
+    net = cv::dnn::readNetFromONNX(bytes.data(), bytes.size());
   } catch (const cv::Exception& e) {
     throw ModelError("aquavisnet: '" + path.string() + "' is not a readable ONNX model: " + e.err);
   }

@@ -133,11 +133,21 @@ TEST(AquaVisNetPlugin, RefusesModelsNotShapedLikeTable1BeforeOpenCvReadsThem) {
   EXPECT_NE(refusal("tiny_no_softmax.onnx").find("missing Softmax"), std::string::npos);
 }
 
-TEST(AquaVisNetPlugin, LoadsASmallModelOfTable1sOperators) {
-  const fs::path model = fs::path(AIE_SOURCE_DIR) / "tests" / "fixtures" / "onnx" / "tiny_aquavisnet.onnx";
-  AbiInstance inst(aquavisnet(), params_with({text("model", model.string()), integer("window", 1)}));
-  ASSERT_TRUE(inst.ok()) << inst.created().error;
-  EXPECT_NEAR(sum_of(inst.classify(synthetic_scene(3))), 1.0, 1e-5);
+// The shape check lets through what torch.onnx may write for the same
+// network (float_data, initializers listed as inputs, a symbolic batch,
+// Gemm's alpha and beta): both files give the same probabilities.
+TEST(AquaVisNetPlugin, LoadsSmallModelsOfTable1sOperatorsWrittenEitherWay) {
+  const fs::path fixtures = fs::path(AIE_SOURCE_DIR) / "tests" / "fixtures" / "onnx";
+  std::vector<std::vector<float>> probabilities;
+  for (const char* file : {"tiny_aquavisnet.onnx", "tiny_aquavisnet_torch_style.onnx"}) {
+    AbiInstance inst(aquavisnet(), params_with({text("model", (fixtures / file).string()), integer("window", 1)}));
+    ASSERT_TRUE(inst.ok()) << inst.created().error;
+    const auto r = inst.classify(synthetic_scene(3));
+    EXPECT_NEAR(sum_of(r), 1.0, 1e-5);
+    probabilities.emplace_back();
+    for (const auto& p : r.probabilities()) probabilities.back().push_back(p.probability());
+  }
+  EXPECT_EQ(probabilities[0], probabilities[1]);
 }
 
 TEST(AquaVisNetPlugin, EveryNthFrameRunsTheNetworkAndHoldsTheLabelBetween) {

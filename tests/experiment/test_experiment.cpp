@@ -69,7 +69,7 @@ TEST(Experiment, TheJsonHoldsEachRunsMetricsUnderItsCondition) {
             "{\"results\":[{\"condition\":\"turbid_B\",\"mission\":\"default\",\"places\":" + none +
                 ",\"place_events\":[],\"run\":{\"frames_total\":200}}],\"places_by_condition\":{\"turbid_B\":" + none +
                 "},\"places_by_mission\":{\"default\":" + none + "},\"places\":" + none +
-                ",\"same_place_rule\":{\"min_shared_view\":0.2}}");
+                ",\"same_place_rule\":{\"min_shared_view\":0.05}}");
   EXPECT_EQ(to_json({}).rfind("{\"results\":[],", 0), 0u);
 }
 

@@ -176,13 +176,33 @@ std::vector<aie::pipeline::PlaceEvent> read_events(const nlohmann::json& run, co
 
 std::vector<Row> judge_experiment(const std::string& out_dir, const aie::eval::SamePlaceRule& rule) {
   const fs::path out = out_dir;
-  std::ifstream f((out / "results.json").string());
-  if (!f) throw std::runtime_error((out / "results.json").string() + ": cannot be opened");
+  auto parse = [](const fs::path& path) {
+    std::ifstream f(path.string());
+    if (!f) throw std::runtime_error(path.string() + ": cannot be opened");
+    try {
+      return nlohmann::json::parse(f);
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(path.string() + ": " + e.what());
+    }
+  };
   nlohmann::json results;
-  try {
-    results = nlohmann::json::parse(f);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error((out / "results.json").string() + ": " + e.what());
+  if (fs::exists(out / "results.json")) {
+    results = parse(out / "results.json");
+  } else if (fs::is_directory(out / "runs")) {
+    // An experiment stopped part way: the runs it finished, each
+    // runs/<condition>__<mission>/metrics.json, in name order.
+    std::vector<fs::path> done;
+    for (const auto& d : fs::directory_iterator(out / "runs"))
+      if (fs::is_regular_file(d.path() / "metrics.json") && d.path().filename().string().find("__") != std::string::npos)
+        done.push_back(d.path());
+    std::sort(done.begin(), done.end());
+    results["results"] = nlohmann::json::array();
+    for (const auto& d : done) {
+      const std::string name = d.filename().string();
+      results["results"].push_back({{"condition", name.substr(0, name.find("__"))}, {"run", parse(d / "metrics.json")}});
+    }
+  } else {
+    throw std::runtime_error((out / "results.json").string() + ": cannot be opened (and no runs/ folder)");
   }
   std::map<std::string, SequenceTruth> truths;
   std::vector<Row> rows;

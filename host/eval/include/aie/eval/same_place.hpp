@@ -34,10 +34,11 @@ double view_share(const Eigen::Isometry3d& T_world_a, const Eigen::Isometry3d& T
 
 struct SamePlaceRule {
   // Two keyframes whose views share less than this of the scene (the larger
-  // of A's share seen by B and B's seen by A) are not the same place. A
-  // Sim(3) needs its inliers spread over the image; under 0.2 of the view in
-  // common no true event was seen (the design note's calibration).
-  double min_shared_view = 0.2;
+  // of A's share seen by B and B's seen by A) are not the same place: their
+  // views meet at most at the edges. The true loops and merges known when
+  // it was set shared 0.17-0.80 (the design note's calibration), so it sits
+  // well below the weakest true one rather than at it.
+  double min_shared_view = 0.05;
 };
 
 struct SamePlace {

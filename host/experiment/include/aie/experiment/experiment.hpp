@@ -77,8 +77,10 @@ std::vector<Row> run_experiment(const Options& options);
 // results.json (each run's metrics.json under its condition) against
 // sequences/<condition>/'s truth and camera, with today's rule. The rows
 // hold the condition, the mission (metrics.json's name), the events and the
-// frame counts, not the rest of a summary. Throws std::runtime_error for a
-// folder without results.json or a sequence without its truth.
+// frame counts, not the rest of a summary. An experiment stopped part way
+// (no results.json) is judged by the runs it finished (runs/*/metrics.json).
+// Throws std::runtime_error for a folder with neither, or a sequence
+// without its truth.
 std::vector<Row> judge_experiment(const std::string& out_dir, const aie::eval::SamePlaceRule& rule = {});
 
 // The table's header and one line per row; "—" where a run has no figure.

@@ -50,3 +50,20 @@ TEST(FalsePlacesE2E, NoConditionGivesAFalseLoopOrMergeInItsFirstTwoSeconds) {
   ASSERT_EQ(rows.size(), o.conditions.size() * o.missions.size());
   expect_no_false_place(rows);
 }
+
+TEST(FalsePlacesE2E, ALapsLoopIsJudgedTrueFromTheMatchedKeyframesTime) {
+  // One lap in clear water whose end closes a loop on its start (seed 2, the
+  // loop of the rule's calibration): the run names the matched keyframe's
+  // time, and the judge finds the two views sharing the floor.
+  aie::experiment::Options o = options("test_false_places_e2e_lap");
+  o.conditions = {"normal"};
+  o.missions = {"baseline"};
+  o.seed = 2;
+  const auto rows = aie::experiment::run_experiment(o);
+  ASSERT_EQ(rows.size(), 1u);
+  ASSERT_FALSE(rows[0].run.loop_events.empty()) << "no loop closed: nothing judged";
+  const auto& loop = rows[0].run.loop_events.front();
+  EXPECT_LT(loop.match_timestamp, 2.0);  // the lap's start
+  EXPECT_GT(loop.timestamp, 15.0);       // its end
+  EXPECT_GE(expect_no_false_place(rows), 1);
+}

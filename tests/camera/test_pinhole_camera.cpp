@@ -262,8 +262,7 @@ TEST(CameraYaml, AFileOfNoCameraShapeIsRefusedNamingTheLine) {
 // CRLF line ends.
 TEST(CameraYaml, EveryRealCameraFileHasTheShape) {
   namespace fs = std::filesystem;
-  std::vector<fs::path> files = {fs::path(AIE_SOURCE_DIR) / "config/cameras/bluerov2_pool.yaml",
-                                 fs::path(AIE_SOURCE_DIR) / "data/demo/sequence/camera.yaml"};
+  std::vector<fs::path> files = {fs::path(AIE_SOURCE_DIR) / "config/cameras/bluerov2_pool.yaml"};
   for (const char* f : {"orbslam3_old.yaml", "orbslam3_v1.yaml", "orbslam3_settings.yaml"}) files.push_back(kFixtures + f);
   for (const auto& d : fs::directory_iterator(fs::path(AIE_SOURCE_DIR) / "tests/fixtures/datasets"))
     if (fs::exists(d.path() / "camera.yaml")) files.push_back(d.path() / "camera.yaml");

@@ -18,20 +18,8 @@ namespace {
 
 // Index of the pose in `tr` nearest in time to `ts`, or -1 if none within max_dt.
 long nearest(const Trajectory& tr, double ts, double max_dt) {
-  const auto& p = tr.poses;
-  auto it = std::lower_bound(p.begin(), p.end(), ts,
-                             [](const StampedPose& a, double t) { return a.timestamp < t; });
-  long best = -1;
-  double best_dt = max_dt;
-  for (auto c : {it, it == p.begin() ? it : it - 1}) {
-    if (c == p.end()) continue;
-    const double dt = std::abs(c->timestamp - ts);
-    if (dt <= best_dt) {
-      best_dt = dt;
-      best = static_cast<long>(c - p.begin());
-    }
-  }
-  return best;
+  const StampedPose* p = pose_near(tr, ts, max_dt);
+  return p ? static_cast<long>(p - tr.poses.data()) : -1;
 }
 
 double rotation_angle_deg(const Eigen::Matrix3d& R) {

@@ -300,12 +300,6 @@ std::string counts_json(const PlaceCounts& c) {
       .str();
 }
 
-std::string json_array(const std::vector<std::string>& values) {
-  std::string s = "[";
-  for (size_t i = 0; i < values.size(); ++i) s += (i ? "," : "") + values[i];
-  return s + "]";
-}
-
 std::string event_json(const JudgedEvent& e) {
   aie::host::JsonObject j;
   j.add("kind", e.kind)
@@ -372,10 +366,10 @@ std::string results_json(const std::vector<Row>& rows, bool with_runs) {
     for (const auto& e : r.places) events.push_back(event_json(e));
     const PlaceCounts c = count_places(r.places);
     all += c;
-    records.push_back("{\"condition\":" + aie::host::json_escape(r.condition) +
-                      ",\"mission\":" + aie::host::json_escape(r.mission) + ",\"places\":" + counts_json(c) +
-                      ",\"place_events\":" + json_array(events) +
-                      (with_runs ? ",\"run\":" + r.run.metrics_json : std::string()) + "}");
+    aie::host::JsonObject record;
+    record.add("condition", r.condition).add("mission", r.mission).raw("places", counts_json(c)).add("place_events", events);
+    if (with_runs) record.raw("run", r.run.metrics_json);
+    records.push_back(record.str());
   }
   aie::host::JsonObject by_condition, by_mission;
   for (const auto& [k, c] : counts_by(rows, true)) by_condition.raw(k, counts_json(c));

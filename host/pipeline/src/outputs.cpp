@@ -193,42 +193,33 @@ void fill_place_events(const aie::slam::Stats& stats, const aie::slam::System* s
       std::cerr << "aie run: the keyframes of the loops cannot be read: " << e.what() << '\n';
     }
   }
-  auto fill_match = [&](PlaceEvent& e) {
+  auto event = [&](double timestamp, uint64_t keyframe_id, uint64_t match_keyframe_id, int inliers, int matches,
+                   double scale) {
+    PlaceEvent e;
+    e.timestamp = timestamp;
+    e.keyframe_id = keyframe_id;
+    e.match_keyframe_id = match_keyframe_id;
+    e.inliers = inliers;
+    e.matches = matches;
+    e.scale = scale;
     e.match_timestamp = std::nan("");
     e.match_timestamp_exact = false;
-    if (kf_time.empty()) return;
+    if (kf_time.empty()) return e;
     auto it = kf_time.lower_bound(e.match_keyframe_id);
     if (it != kf_time.end() && it->first == e.match_keyframe_id) {
       e.match_timestamp = it->second;
       e.match_timestamp_exact = true;
-      return;
+      return e;
     }
     if (it == kf_time.end() || (it != kf_time.begin() && e.match_keyframe_id - std::prev(it)->first <= it->first - e.match_keyframe_id))
       --it;
     e.match_timestamp = it->second;
+    return e;
   };
-  for (const auto& l : stats.loops) {
-    PlaceEvent e;
-    e.timestamp = l.timestamp;
-    e.keyframe_id = l.keyframe_id;
-    e.match_keyframe_id = l.loop_keyframe_id;
-    e.inliers = l.inliers;
-    e.matches = l.matches;
-    e.scale = l.scale;
-    fill_match(e);
-    sum.loop_events.push_back(e);
-  }
-  for (const auto& g : stats.merges) {
-    PlaceEvent e;
-    e.timestamp = g.timestamp;
-    e.keyframe_id = g.keyframe_id;
-    e.match_keyframe_id = g.merge_keyframe_id;
-    e.inliers = g.inliers;
-    e.matches = g.matches;
-    e.scale = g.scale;
-    fill_match(e);
-    sum.merge_events.push_back(e);
-  }
+  for (const auto& l : stats.loops)
+    sum.loop_events.push_back(event(l.timestamp, l.keyframe_id, l.loop_keyframe_id, l.inliers, l.matches, l.scale));
+  for (const auto& g : stats.merges)
+    sum.merge_events.push_back(event(g.timestamp, g.keyframe_id, g.merge_keyframe_id, g.inliers, g.matches, g.scale));
 }
 
 void add_match_time(JsonObject& e, const char* key, const PlaceEvent& p) {

@@ -80,9 +80,9 @@ struct PlaceEvent {
   double timestamp = 0;        // of the recognising keyframe
   uint64_t keyframe_id = 0;
   uint64_t match_keyframe_id = 0;
-  // Of the matched keyframe, from the final atlas; NaN when it was culled
-  // after the event (match_timestamp_exact false: then the nearest live
-  // keyframe's by id, ids growing with time, or NaN when none is left).
+  // Of the matched keyframe, from the final atlas. When it was culled after
+  // the event, match_timestamp_exact is false and this is the nearest live
+  // keyframe's by id (ids grow with time); NaN when no keyframe is left.
   double match_timestamp = 0;
   bool match_timestamp_exact = true;
   int inliers = 0, matches = 0;

@@ -32,6 +32,7 @@ if(TARGET aie_camera)
     src/optimize/pose_graph.cpp
     src/module/loop_detector.cpp
     src/module/loop_correction.cpp
+    src/module/global_ba.cpp
     src/module/loop_closing.cpp
     src/module/map_merge.cpp
     src/module/map_health.cpp

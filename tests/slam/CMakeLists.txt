@@ -10,7 +10,7 @@ target_link_libraries(aie_slam_testing PUBLIC aie_slam aie_camera opencv_core op
 aie_add_test(test_slam_unit
   SOURCES test_orb.cpp test_two_view.cpp test_optimize.cpp test_map.cpp
           test_keyframe_policy.cpp test_pre_init_poser.cpp test_trajectory_recorder.cpp test_log.cpp
-          test_keyframe_database.cpp test_sim3.cpp test_map_merge.cpp
+          test_keyframe_database.cpp test_sim3.cpp test_map_merge.cpp test_global_ba.cpp
   LIBS aie_slam aie_slam_testing)
 target_compile_definitions(test_slam_unit PRIVATE AIE_SHIPPED_VOCABULARY="${AIE_PLACE_VOCABULARY}")
 
@@ -41,8 +41,9 @@ aie_add_test(test_loop_closing_e2e
   LIBS aie_slam aie_slam_testing
   LABELS e2e)
 
-# Map merging after a blackout on a lap of the room (~1 min); the look-alike
-# corridor with a blackout, disabled while it merges falsely.
+# Map merging after a blackout on a lap of the room and a threaded merge while
+# tracking goes on (ThreadSanitizer's, in scripts/sanitize); the look-alike
+# corridor with a blackout merges nothing (~1 min).
 aie_add_test(test_map_merging_e2e
   SOURCES test_map_merging_e2e.cpp
   LIBS aie_slam aie_slam_testing

@@ -1,12 +1,9 @@
 #include "aie/slam/module/loop_closing.hpp"
 
-#include <chrono>
-
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/log.hpp"
 #include "aie/slam/module/local_mapping.hpp"
 #include "aie/slam/module/map_merge.hpp"
-#include "aie/slam/optimize/bundle_adjustment.hpp"
 
 namespace aie::slam {
 
@@ -18,11 +15,6 @@ LoopDetectorParams detector_params(const Config& config, bool other_maps) {
   p.other_maps = other_maps;
   return p;
 }
-
-// The global BA after a loop: the final BA's passes, with ORB-SLAM's 10
-// iterations after the robust ones.
-constexpr int kGlobalBaRobustIterations = 5;
-constexpr int kGlobalBaIterations = 10;
 
 }  // namespace
 
@@ -38,7 +30,7 @@ LoopClosing::LoopClosing(const Config& config, StepTimes& times, KeyFrameDatabas
       merge_detector_(database, detector_params(config, true), times),
       merging_(config.map_merging),
       threaded_(config.threaded && !config.deterministic),
-      global_ba_(config.loop_global_ba) {}
+      global_ba_(config, times, local_mapping) {}
 
 LoopClosing::~LoopClosing() { stop(); }
 
@@ -83,7 +75,7 @@ void LoopClosing::stop() {
   queue_cv_.notify_all();
   if (thread_.joinable()) thread_.join();
   process_pending();
-  stop_global_ba(false);
+  global_ba_.stop(false);
 }
 
 std::vector<LoopClosure> LoopClosing::loops() const {
@@ -96,10 +88,7 @@ std::vector<MapMerge> LoopClosing::merges() const {
   return merges_;
 }
 
-std::vector<GlobalBundleAdjustment> LoopClosing::global_bas() const {
-  MutexLock lock(loops_mutex_);
-  return global_bas_;
-}
+std::vector<GlobalBundleAdjustment> LoopClosing::global_bas() const { return global_ba_.events(); }
 
 void LoopClosing::process(const Job& queued) {
   Job job = queued;
@@ -121,7 +110,7 @@ void LoopClosing::process(const Job& queued) {
   if (!loop) return;
   // A global BA still running is of the map before this loop: stopped, and
   // one started after the correction.
-  stop_global_ba(true);
+  global_ba_.stop(true);
   ScopedStep step(times_, "loop_correct");
   // Local mapping stops between two keyframes: a local BA it solved from a
   // copy made before the correction would write the old poses back.
@@ -152,71 +141,7 @@ void LoopClosing::process(const Job& queued) {
     MutexLock lock(loops_mutex_);
     loops_.push_back(closure);
   }
-  if (global_ba_) start_global_ba(job.map, closure.timestamp);
-}
-
-void LoopClosing::start_global_ba(const std::shared_ptr<Map>& map, double timestamp) {
-  if (!threaded_) {
-    run_global_ba(map, timestamp);
-    return;
-  }
-  global_ba_abort_ = false;
-  global_ba_thread_ = std::thread([this, map, timestamp] { run_global_ba(map, timestamp); });
-}
-
-void LoopClosing::stop_global_ba(bool abort) {
-  if (!global_ba_thread_.joinable()) return;
-  if (abort) global_ba_abort_ = true;
-  global_ba_thread_.join();
-}
-
-void LoopClosing::run_global_ba(const std::shared_ptr<Map>& map, double timestamp) {
-  ScopedStep step(times_, "global_ba");
-  const auto start = std::chrono::steady_clock::now();
-  const uint64_t frames_at_start = frames_ ? frames_->load() : 0;
-  GlobalBundleAdjustment event;
-  event.timestamp = timestamp;
-  event.map_id = map->id;
-  BundleAdjuster ba;
-  uint64_t corrections = 0;
-  {
-    MapLock lock(map->mutex);
-    const size_t n = map->keyframes().size();
-    // As the final BA: its memory grows with the map.
-    if (n < 3 || n > static_cast<size_t>(config_.final_ba_max_keyframes)) return;
-    ba.collect_global(*map);
-    corrections = map->corrections;
-  }
-  event.keyframes = static_cast<int>(ba.keyframe_count());
-  event.points = static_cast<int>(ba.point_count());
-  // Solved from the copy with no lock held: tracking and local mapping go on.
-  bool done = ba.solve(kGlobalBaRobustIterations, kGlobalBaIterations, &global_ba_abort_);
-  if (done) {
-    // As for a loop: no local BA copied out before the update writes old poses back.
-    local_mapping_.pause();
-    {
-      MapLock lock(map->mutex);
-      // Nothing but this BA may have moved the map since the copy (a loop or
-      // a merge stops it first); the check keeps it so.
-      done = !global_ba_abort_ && map->corrections == corrections;
-      if (done) {
-        const GlobalBaUpdate u = apply_global_ba(*map, ba);
-        event.keyframes_propagated = u.keyframes_propagated;
-        event.points_propagated = u.points_propagated;
-      }
-    }
-    local_mapping_.resume();
-  }
-  event.aborted = !done;
-  event.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  event.frames_during = frames_ ? static_cast<int>(frames_->load() - frames_at_start) : 0;
-  log::writef(log::Level::info,
-              "global BA after the loop at %.3f s (map %llu) %s: %d keyframes, %d points, %.2f s, %d keyframes and %d "
-              "points added meanwhile moved, %d frames tracked meanwhile",
-              timestamp, static_cast<unsigned long long>(event.map_id), done ? "applied" : "aborted", event.keyframes,
-              event.points, event.seconds, event.keyframes_propagated, event.points_propagated, event.frames_during);
-  MutexLock lock(loops_mutex_);
-  global_bas_.push_back(event);
+  if (config_.loop_global_ba) global_ba_.start(job.map, closure.timestamp);
 }
 
 bool LoopClosing::try_merge(const Job& job) {
@@ -237,7 +162,7 @@ bool LoopClosing::try_merge(const Job& job) {
   // and tracking must not be in them.
   if (!other || other == job.map || atlas_.active_map() != job.map) return false;
   // A global BA still running is of the map(s) before the merge.
-  stop_global_ba(true);
+  global_ba_.stop(true);
   ScopedStep step(times_, "merge_correct");
   // As for a loop: local mapping stops between two keyframes, so no BA copied
   // out before the merge writes the old poses back.

@@ -6,10 +6,10 @@
 // mapping stopped between keyframes and the map's mutex held, so that no BA
 // copied out before the correction writes stale poses back and tracking sees
 // the map either before or after it. After a loop, a global BA
-// (Config::loop_global_ba) in a thread of its own while tracking and local
-// mapping go on; the next loop or merge stops it first (ORB-SLAM's
-// mbStopGBA). Synchronous (process_pending), the global BA too, in the
-// deterministic mode, as local mapping is.
+// (Config::loop_global_ba, GlobalBaRunner) in a thread of its own while
+// tracking and local mapping go on; the next loop or merge stops it first
+// (ORB-SLAM's mbStopGBA). Synchronous (process_pending), the global BA too,
+// in the deterministic mode, as local mapping is.
 #pragma once
 
 #include <atomic>
@@ -23,6 +23,7 @@
 
 #include "aie/slam/config.hpp"
 #include "aie/slam/data/map_lock.hpp"
+#include "aie/slam/module/global_ba.hpp"
 #include "aie/slam/module/loop_correction.hpp"
 #include "aie/slam/module/loop_detector.hpp"
 #include "aie/slam/system.hpp"
@@ -59,11 +60,11 @@ class LoopClosing {
   void stop() AIE_EXCLUDES(map_data, queue_mutex_);
   // Counts the frames tracking has taken (GlobalBundleAdjustment::frames_during);
   // set before the thread starts.
-  void set_frame_counter(const std::atomic<uint64_t>* frames) { frames_ = frames; }
+  void set_frame_counter(const std::atomic<uint64_t>* frames) { global_ba_.set_frame_counter(frames); }
 
   std::vector<LoopClosure> loops() const AIE_EXCLUDES(loops_mutex_);
   std::vector<MapMerge> merges() const AIE_EXCLUDES(loops_mutex_);
-  std::vector<GlobalBundleAdjustment> global_bas() const AIE_EXCLUDES(loops_mutex_);
+  std::vector<GlobalBundleAdjustment> global_bas() const;
   // Loops refused by the drift bound (LoopDetectorParams::max_shift_of_path).
   int refused() const { return refused_.load(); }
   // Merges refused by the motion check (LoopDetectorParams::max_gap_speed_factor).
@@ -80,11 +81,6 @@ class LoopClosing {
   // Looks for the keyframe in the other maps and merges the one found; true
   // when it merged.
   bool try_merge(const Job& job) AIE_EXCLUDES(map_data);
-  // After a loop in `map`: a global BA, in its thread (threaded mode) or at once.
-  void start_global_ba(const std::shared_ptr<Map>& map, double timestamp) AIE_EXCLUDES(map_data);
-  void run_global_ba(const std::shared_ptr<Map>& map, double timestamp) AIE_EXCLUDES(map_data);
-  // Joins the global BA's thread, aborting it first when `abort`.
-  void stop_global_ba(bool abort) AIE_EXCLUDES(map_data);
 
   Config config_;
   StepTimes& times_;
@@ -110,14 +106,10 @@ class LoopClosing {
   std::vector<MapMerge> merges_ AIE_GUARDED_BY(loops_mutex_);
   std::atomic<int> refused_{0};
   std::atomic<int> merges_refused_{0};
-  bool global_ba_;
-  // Started and joined by the loop thread only (by the caller's after that
+  // Started and stopped by the loop thread only (by the caller's after that
   // thread has ended, in stop()), so never two at once: the global BA and a
   // correction never pause local mapping together.
-  std::thread global_ba_thread_;
-  std::atomic<bool> global_ba_abort_{false};
-  const std::atomic<uint64_t>* frames_ = nullptr;
-  std::vector<GlobalBundleAdjustment> global_bas_ AIE_GUARDED_BY(loops_mutex_);
+  GlobalBaRunner global_ba_;
 };
 
 }  // namespace aie::slam

@@ -3,8 +3,9 @@
 // relocalisation off, starts a second map; when the camera comes back over
 // the first map's ground the two are merged into one, which then holds
 // nearly every frame, at an ATE within 2x that of the run without the
-// blackout (the target). In a corridor of look-alike places two
-// maps that share no place are not merged.
+// blackout (the target). With local mapping and loop closing in
+// their threads a merge lands while tracking goes on. In a corridor of
+// look-alike places two maps that share no place are not merged.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -27,6 +28,7 @@ struct MergeRun {
   double ate = 0;
   int posed = 0;            // frames with a pose
   int in_largest_map = 0;   // of them, in the map holding the most
+  int frames_after_merge = -1;  // frames given to track() after stats() first showed a merge; -1: none did
 };
 
 // Tracks the scene along `truth`; the frames in [black_from, black_to) are black.
@@ -35,8 +37,11 @@ MergeRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& t
   const auto camera = test::test_camera();
   System slam(camera, config);
   std::vector<StampedPose> seen;
-  cv::Mat black;
+  int first_after_merge = -1;
   for (int i = 0; i < static_cast<int>(truth.size()); ++i) {
+    // Threaded: whether the loop thread has merged by now, while frames are still coming.
+    if (first_after_merge < 0 && config.threaded && !config.deterministic && !slam.stats().merges.empty())
+      first_after_merge = i;
     const StampedPose& p = truth[i];
     cv::Mat image = scene.render(camera, p.T_world_cam);
     if (i >= black_from && i < black_to) {
@@ -55,6 +60,7 @@ MergeRun run(const test::SyntheticRoom& scene, const std::vector<StampedPose>& t
   for (const auto& p : r.trajectory) ++per_map[p.map_id];
   for (const auto& [id, n] : per_map) r.in_largest_map = std::max(r.in_largest_map, n);
   r.posed = static_cast<int>(r.trajectory.size());
+  if (first_after_merge >= 0) r.frames_after_merge = static_cast<int>(truth.size()) - first_after_merge;
   return r;
 }
 
@@ -66,6 +72,7 @@ std::string text(const MergeRun& r) {
                 r.ate, r.posed, r.in_largest_map, r.posed ? 100.0 * r.in_largest_map / r.posed : 0.0, r.stats.maps,
                 r.stats.merges.size(), r.stats.merges_refused, r.stats.loops.size());
   std::string s = buf;
+  if (r.frames_after_merge >= 0) s += ", " + std::to_string(r.frames_after_merge) + " frames tracked after the merge";
   for (const auto& m : r.stats.merges)
     s += "\n  merge at " + std::to_string(m.timestamp) + " s: keyframe " + std::to_string(m.keyframe_id) + " with " +
          std::to_string(m.merge_keyframe_id) + " (map " + std::to_string(m.merged_map_id) + " into " +
@@ -104,6 +111,39 @@ TEST(MapMergingEndToEnd, ABlackoutOnUnseenGroundIsMergedIntoOneMap) {
   EXPECT_GE(merged.posed, 320) << text(merged);  // of the 340 frames not black
   // Every frame in one frame: one Sim(3) aligns them all.
   EXPECT_LE(merged.ate, 2.0 * whole.ate) << text(merged) << "\nuninterrupted " << text(whole);
+}
+
+// Local mapping and loop closing in their threads (the default), on a path
+// short enough for the ThreadSanitizer pass of scripts/sanitize, which runs
+// this one: 3 s of the lap make the first map, the camera goes on for 1 s in
+// the dark (a new map at once), then back the way it came, over the first
+// map's ground. The merge pauses local mapping and holds both maps while
+// tracking goes on around it; tracking's records and the keyframe database
+// then follow the merged map.
+TEST(MapMergingEndToEnd, AMergeLandsWhileTrackingGoesOn) {
+  const test::SyntheticRoom room(8, 8, 3, 7);
+  const std::vector<StampedPose> lap = test::circle_trajectory(80, kFps, 1.0, 14.0);
+  std::vector<StampedPose> truth(lap.begin(), lap.end());
+  truth.insert(truth.end(), lap.rbegin(), lap.rend());
+  for (size_t i = 0; i < truth.size(); ++i) truth[i].timestamp = i / kFps;
+  Config config;
+  config.threaded = true;
+  config.relocalisation_window_s = 0;
+  config.map_merging = true;
+  const MergeRun r = run(room, truth, 60, 80, config);
+  std::printf("threaded: %s\n", text(r).c_str());
+  ASSERT_EQ(r.stats.maps, 2) << text(r);
+  ASSERT_EQ(r.stats.merges.size(), 1u) << text(r);
+  EXPECT_EQ(r.stats.merges.front().map_id, 1u) << text(r);  // into the active map
+  // Merged while frames were still coming, not at shutdown: the loop thread
+  // had reported it before the last frames were given to tracking.
+  EXPECT_GE(r.frames_after_merge, 1) << text(r);
+  EXPECT_EQ(r.in_largest_map, r.posed) << text(r);
+  EXPECT_GE(r.posed, 130) << text(r);  // of the 140 frames not black
+  // One frame for all. Loose: threaded runs spread with when the merge lands
+  // against tracking (3.8-5.0 mm over 7 runs); the deterministic test holds
+  // the accuracy.
+  EXPECT_LT(r.ate, 0.03) << text(r);
 }
 
 // The look-alike corridor of the loop-closing test (one tile repeated every

@@ -69,6 +69,8 @@ int run_simulate(int argc, char** argv) {
       "depth", "also write depth/ (16-bit PNG, 0.1 mm) and depth.txt")(
       "scale", po::value<double>(&o.scale)->default_value(1.0, "1"), "image size relative to 640x480")(
       "png-compression", po::value<int>(&o.png_compression)->default_value(1), "PNG compression 0-9")(
+      "sensor-noise", po::value<double>(&o.sensor_noise)->default_value(1.0, "1"),
+      "sequences: the sensor noise times this, 0-4 (0.3: a camera that denoises before its video codec)")(
       "classifier-set", po::value<int>(&classifier_set),
       "write N single frames per class into normal/ lowlight/ turbid/ lowlight_turbid/")(
       "wide-variation", "classifier set: vary light, lamp and camera per frame (sets that carry over)")(

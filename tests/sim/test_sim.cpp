@@ -352,6 +352,41 @@ TEST(SimSequence, WritesATumFolderWithGroundTruthLabelsAndCamera) {
   EXPECT_EQ(data_lines(dir2 / "groundtruth.txt"), gt);
 }
 
+// A camera that denoises before its codec: the factor scales the noise's
+// standard deviation, measured as each frame's difference from the noiseless
+// render of the same pose and seed.
+TEST(SimSequence, TheSensorNoiseFactorScalesTheNoise) {
+  const auto render = [](double factor, const std::string& name) {
+    SimulateOptions o;
+    o.out_dir = temp_dir(name).string();
+    o.condition = "lowlight_B";
+    o.trajectory.frames = 2;
+    o.scale = 0.5;
+    o.seed = 7;
+    o.sensor_noise = factor;
+    simulate_sequence(o);
+    cv::Mat img = cv::imread((fs::path(o.out_dir) / "rgb" / "000001.png").string(), cv::IMREAD_GRAYSCALE);
+    img.convertTo(img, CV_32F);
+    return img;
+  };
+  const cv::Mat clean = render(0.0, "sim_noise_0");
+  ASSERT_FALSE(clean.empty());
+  const auto noise_sd = [&](const cv::Mat& img) {
+    cv::Scalar mean, sd;
+    cv::meanStdDev(img - clean, mean, sd);
+    return sd[0];
+  };
+  const double raw = noise_sd(render(1.0, "sim_noise_1"));
+  const double denoised = noise_sd(render(0.3, "sim_noise_03"));
+  EXPECT_GT(raw, 2.0) << "lowlight_B's raw sensor is noisy";
+  EXPECT_GT(denoised, 0.2 * raw);
+  EXPECT_LT(denoised, 0.45 * raw);
+  SimulateOptions bad;
+  bad.out_dir = temp_dir("sim_noise_bad").string();
+  bad.sensor_noise = -1;
+  EXPECT_THROW(simulate_sequence(bad), std::invalid_argument);
+}
+
 TEST(SimSequence, RejectsBadOptionsClearly) {
   SimulateOptions o;
   o.out_dir = temp_dir("sim_bad").string();

@@ -88,10 +88,19 @@ void prepare_dir(const fs::path& dir) {
     throw std::runtime_error("simulate: cannot create folder " + dir.string() + ": " + ec.message());
 }
 
+// The noise's standard deviation sqrt(shot x + read^2) scaled by `factor`.
+WaterParams with_sensor_noise(WaterParams w, double factor) {
+  w.noise_shot *= factor * factor;
+  w.noise_read *= factor;
+  return w;
+}
+
 }  // namespace
 
 void simulate_sequence(const SimulateOptions& o, const Progress& progress) {
   if (o.out_dir.empty()) throw std::invalid_argument("simulate: no output folder given");
+  if (!(o.sensor_noise >= 0 && o.sensor_noise <= 4))
+    throw std::invalid_argument("simulate: --sensor-noise must be in [0, 4]");
   const bool dynamic = o.condition == "dynamic";
   const Condition fixed = dynamic ? Condition{} : preset(o.condition);  // validates the name
   const camera::PinholeCamera cam = make_camera(o);
@@ -123,8 +132,8 @@ void simulate_sequence(const SimulateOptions& o, const Progress& progress) {
   for (int i = 0; i < n; ++i) {
     const TimedPose& pose = poses[i];
     const Condition cond = dynamic ? dynamic_condition(n > 1 ? static_cast<double>(i) / (n - 1) : 0.0) : fixed;
-    renderer.render(pose.T_wc, cond.to_params(), derive_seed(o.seed, 1000000 + static_cast<std::uint64_t>(i)),
-                    frame);
+    renderer.render(pose.T_wc, with_sensor_noise(cond.to_params(), o.sensor_noise),
+                    derive_seed(o.seed, 1000000 + static_cast<std::uint64_t>(i)), frame);
     char name[32];
     std::snprintf(name, sizeof(name), "%06d.png", i);
     write_png(out / "rgb" / name, frame.image, o.png_compression);
@@ -160,10 +169,11 @@ void simulate_sequence(const SimulateOptions& o, const Progress& progress) {
   write_common_json(meta, o, cam);
   const TrajectoryOptions& tr = o.trajectory;
   meta << "  \"condition\": " << aie::host::json_escape(o.condition) << ",\n";
+  meta << "  \"sensor_noise\": " << o.sensor_noise << ",\n";
   if (!dynamic) {
     meta << "  \"condition_strengths\": {\"darkness\": " << fixed.darkness << ", \"turbidity\": "
          << fixed.turbidity << ", \"greenness\": " << fixed.greenness << "},\n  \"water\": ";
-    write_water_json(meta, fixed.to_params());
+    write_water_json(meta, with_sensor_noise(fixed.to_params(), o.sensor_noise));
     meta << ",\n";
   }
   meta << "  \"trajectory\": {\"shape\": \"" << tr.shape << "\", \"frames\": " << tr.frames << ", \"fps\": "

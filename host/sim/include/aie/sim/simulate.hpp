@@ -29,6 +29,12 @@ struct SimulateOptions {
   // With wide_variation or a photo set: the camera's processing as well
   // (aie::sim::draw_camera_path: white balance, black pedestal).
   bool camera_path = false;
+  // Sequences: the sensor noise's standard deviation times this (shot and
+  // read noise alike). 1 is the presets' raw sensor at its gain; a camera
+  // whose processing denoises before a video codec leaves far less (0.3
+  // gives the 1.5 grey levels measured on independently rendered H.264
+  // footage at the brightness of lowlight_B, whose raw sensor gives 5).
+  double sensor_noise = 1.0;
 };
 
 // Progress callback: (done, total).

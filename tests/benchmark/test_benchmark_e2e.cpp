@@ -3,9 +3,13 @@
 // with ATE, window error and label accuracy, and ORB-SLAM3's stored row.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <boost/filesystem.hpp>
 #include <nlohmann/json.hpp>
@@ -49,4 +53,46 @@ TEST(BenchmarkE2E, BothMissionsOnASharedSequenceBesideOrbSlam3) {
                           " --only nowhere --runs 1 --quiet --out " + out.string() + " 2> " + out.string() + ".err";
   EXPECT_NE(std::system(bad.c_str()), 0);
   EXPECT_NE(slurp(fs::path(out.string() + ".err")).find("no sequence 'nowhere'"), std::string::npos);
+}
+
+// The front end does no harm in clear water it was not trained on: on the
+// independent clear loop the classifier calls some frames lowlight or turbid,
+// and the fusion's checks (confidence, brightness, contrast) must hold every
+// one of them back, so that the SLAM sees the frames the baseline sees and,
+// deterministic, makes the same trajectory.
+TEST(BenchmarkE2E, TheAdaptiveMissionLeavesUnseenClearWaterAlone) {
+  const fs::path seqs = fs::path(AIE_SHARED_DATA_DIR) / "sequences";
+  if (!fs::is_regular_file(seqs / "I_normal" / "video.mp4")) GTEST_SKIP() << "shared data not found: " << seqs;
+  const fs::path out = fs::path(AIE_BINARY_DIR) / "test_benchmark_e2e_clear";
+  fs::remove_all(out);
+  const std::string cmd = std::string(AIE_BINARY_DIR) + "/bin/aie benchmark --sequences " + seqs.string() +
+                          " --only I_normal --missions baseline,default --runs 1 --deterministic --quiet --out " +
+                          out.string() + " > " + (out.string() + ".stdout");
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::istringstream frames(slurp(out / "runs" / "I_normal__default__1" / "frames.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(frames, line));
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const auto column = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t label_col = column("label"), chain_col = column("chain");
+  ASSERT_LT(chain_col, header.size());
+  ASSERT_LT(label_col, header.size());
+  int rows = 0, not_normal = 0, enhanced = 0;
+  while (std::getline(frames, line)) {
+    std::vector<std::string> cells;
+    for (std::istringstream c(line); std::getline(c, line, ',');) cells.push_back(line);
+    ASSERT_GT(cells.size(), chain_col);
+    ++rows;
+    if (cells[label_col] != "normal") ++not_normal;
+    if (cells[chain_col] != "none") ++enhanced;
+  }
+  EXPECT_EQ(rows, 600);
+  std::cout << "I_normal: " << not_normal << " of " << rows << " frames labelled other than normal, " << enhanced
+            << " enhanced\n";
+  EXPECT_EQ(enhanced, 0);
+  EXPECT_EQ(slurp(out / "runs" / "I_normal__default__1" / "trajectory.txt"),
+            slurp(out / "runs" / "I_normal__baseline__1" / "trajectory.txt"));
 }

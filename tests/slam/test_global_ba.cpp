@@ -151,7 +151,8 @@ TEST(GlobalBaRunner, ALoopArrivingBeforeTheUpdateAbortsItAndTheNextOneIsApplied)
   t.runner.start(row.map, 1.0);
   t.runner.wait_until_held();  // solved, not written back
   add_keyframe_meanwhile(row);
-  t.runner.stop(true);  // what the loop thread does when the next loop (or a merge) is found
+  // What the loop thread does when the next loop (or a merge) is found.
+  EXPECT_TRUE(t.runner.stop(true));
   const Snapshot aborted = snapshot(*row.map);
   // None of the BA's result: every pose and point as before, and what was
   // added meanwhile kept where it was made.
@@ -171,7 +172,7 @@ TEST(GlobalBaRunner, ALoopArrivingBeforeTheUpdateAbortsItAndTheNextOneIsApplied)
   add_keyframe_meanwhile(next_reference);
   const Snapshot next_result = solved(next_reference);
   t.runner.start(row.map, 2.0);
-  t.runner.stop(false);
+  EXPECT_FALSE(t.runner.stop(false));
   const Snapshot applied = snapshot(*row.map);
   EXPECT_EQ(same(next_result, applied), std::make_pair(kKeyframes + 1, kPoints + 1));
   EXPECT_EQ(same(before, applied).first, 1);
@@ -189,10 +190,33 @@ TEST(GlobalBaRunner, AnAbortBeforeTheSolveLeavesTheMapAlone) {
   t.runner.hold_at(GlobalBaRunner::HoldPoint::before_solve);
   t.runner.start(row.map, 1.0);
   t.runner.wait_until_held();
-  t.runner.stop(true);
+  EXPECT_TRUE(t.runner.stop(true));
   EXPECT_EQ(same(before, snapshot(*row.map)), std::make_pair(kKeyframes, kPoints));
   ASSERT_EQ(t.runner.events().size(), 1u);
   EXPECT_TRUE(t.runner.events()[0].aborted);
+}
+
+// A merge found, the BA stopped, and then refused under the lock (a keyframe
+// culled meanwhile): nothing moved the map, so the loop's BA runs again and
+// the map takes it whole, rather than keeping the essential graph's alone.
+TEST(GlobalBaRunner, AnAbortForNothingIsStartedAgain) {
+  RowMap row, reference;
+  const Snapshot ba_result = solved(reference);
+  Threads t;
+  t.runner.hold_at(GlobalBaRunner::HoldPoint::before_update);
+  t.runner.start(row.map, 1.0);
+  t.runner.wait_until_held();
+  ASSERT_TRUE(t.runner.stop(true));
+  t.runner.restart_aborted();
+  EXPECT_FALSE(t.runner.stop(false));
+  EXPECT_EQ(same(ba_result, snapshot(*row.map)), std::make_pair(kKeyframes, kPoints));
+  ASSERT_EQ(t.runner.events().size(), 2u);
+  EXPECT_TRUE(t.runner.events()[0].aborted);
+  EXPECT_FALSE(t.runner.events()[1].aborted);
+  EXPECT_EQ(t.runner.events()[1].timestamp, 1.0);  // the same loop's
+  t.runner.restart_aborted();  // nothing aborted since: nothing started
+  EXPECT_FALSE(t.runner.stop(true));
+  EXPECT_EQ(t.runner.events().size(), 2u);
 }
 
 // A correction that reaches the map while the BA solves, without stopping it

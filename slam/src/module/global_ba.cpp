@@ -25,16 +25,23 @@ GlobalBaRunner::~GlobalBaRunner() { stop(false); }
 
 void GlobalBaRunner::start(const std::shared_ptr<Map>& map, double timestamp) {
   stop(true);
+  last_aborted_ = false;
   if (!threaded_) {
     run(map, timestamp);
     return;
+  }
+  map_ = map;
+  timestamp_ = timestamp;
+  {
+    MutexLock lock(events_mutex_);
+    events_before_ = events_.size();
   }
   abort_ = false;  // the previous BA's thread has been joined: nothing reads it
   thread_ = std::thread([this, map, timestamp] { run(map, timestamp); });
 }
 
-void GlobalBaRunner::stop(bool abort) {
-  if (!thread_.joinable()) return;
+bool GlobalBaRunner::stop(bool abort) {
+  if (!thread_.joinable()) return false;
   if (abort) {
     {
       // Under the hold's mutex, so that a BA held for a test sees it (hold()).
@@ -44,6 +51,16 @@ void GlobalBaRunner::stop(bool abort) {
     hold_cv_.notify_all();
   }
   thread_.join();
+  // Its event says whether the flag came in time (none: skipped by size).
+  MutexLock lock(events_mutex_);
+  last_aborted_ = abort && events_.size() > events_before_ && events_.back().aborted;
+  return last_aborted_;
+}
+
+void GlobalBaRunner::restart_aborted() {
+  if (!last_aborted_ || !map_) return;
+  const std::shared_ptr<Map> map = map_;  // start() sets map_ again
+  start(map, timestamp_);
 }
 
 std::vector<GlobalBundleAdjustment> GlobalBaRunner::events() const {

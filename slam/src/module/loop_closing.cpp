@@ -162,7 +162,7 @@ bool LoopClosing::try_merge(const Job& job) {
   // and tracking must not be in them.
   if (!other || other == job.map || atlas_.active_map() != job.map) return false;
   // A global BA still running is of the map(s) before the merge.
-  global_ba_.stop(true);
+  const bool ba_aborted = global_ba_.stop(true);
   ScopedStep step(times_, "merge_correct");
   // As for a loop: local mapping stops between two keyframes, so no BA copied
   // out before the merge writes the old poses back.
@@ -203,7 +203,12 @@ bool LoopClosing::try_merge(const Job& job) {
     }
   }
   local_mapping_.resume();
-  if (!merged) return false;
+  if (!merged) {
+    // Nothing moved after all: the loop's BA was not stale, so it runs again
+    // (or the map would keep the essential graph's correction alone).
+    if (ba_aborted) global_ba_.restart_aborted();
+    return false;
+  }
   // The seam is fresh: neither a loop nor another merge at the next keyframes.
   detector_.loop_closed(job.keyframe->id);
   merge_detector_.loop_closed(job.keyframe->id);

@@ -41,7 +41,11 @@ class GlobalBaRunner {
   // Joins the running BA, aborting it first when `abort` (a new loop or merge
   // is about to move the map: its result would be of the map before).
   // Without `abort` it runs to its end and is applied. No-op when none runs.
-  void stop(bool abort) AIE_EXCLUDES(map_data, hold_mutex_);
+  // True when it aborted one (it had not been applied yet).
+  bool stop(bool abort) AIE_EXCLUDES(map_data, hold_mutex_, events_mutex_);
+  // Starts again the BA that stop() last aborted, for a caller whose
+  // correction did not happen after all (a merge refused under the lock).
+  void restart_aborted() AIE_EXCLUDES(map_data, hold_mutex_, events_mutex_);
 
   // Every BA started (none skipped by size), in order, aborted ones too.
   std::vector<GlobalBundleAdjustment> events() const AIE_EXCLUDES(events_mutex_);
@@ -65,6 +69,11 @@ class GlobalBaRunner {
   LocalMapping& local_mapping_;
   bool threaded_;
   std::thread thread_;
+  // The running (or last) BA's map and loop, and the events before it.
+  std::shared_ptr<Map> map_;
+  double timestamp_ = 0;
+  size_t events_before_ = 0;
+  bool last_aborted_ = false;  // by the last stop()
   std::atomic<bool> abort_{false};
   const std::atomic<uint64_t>* frames_ = nullptr;
   mutable Mutex events_mutex_;

@@ -141,7 +141,7 @@ TEST(MapMergingEndToEnd, AMergeLandsWhileTrackingGoesOn) {
   EXPECT_EQ(r.in_largest_map, r.posed) << text(r);
   EXPECT_GE(r.posed, 130) << text(r);  // of the 140 frames not black
   // One frame for all. Loose: threaded runs spread with when the merge lands
-  // against tracking (3.8-5.0 mm over 7 runs); the deterministic test holds
+  // against tracking (3.8-5.8 mm over 9 runs); the deterministic test holds
   // the accuracy.
   EXPECT_LT(r.ate, 0.03) << text(r);
 }

@@ -103,6 +103,12 @@ void BM_RmsContrast(benchmark::State& state) {
 }
 BENCHMARK(BM_RmsContrast)->Unit(benchmark::kMillisecond);
 
+// The luma's noise (Immerkaer), the fusion's dark_min_noise check: about 1 ms a frame wanted.
+void BM_NoiseSigma(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::noise_sigma(frame()));
+}
+BENCHMARK(BM_NoiseSigma)->Unit(benchmark::kMillisecond);
+
 void BM_Uciqe(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::uciqe(frame()));
 }

@@ -103,3 +103,25 @@ TEST(Options, PaperConventionDiffersOnlyWhereDocumented) {
   img.convertTo(narrow, -1, 0.3, 80);
   EXPECT_GT(m::uciqe(narrow), m::uciqe(narrow, abs_contrast));
 }
+
+// Immerkaer's estimate: 0 on a flat or planar frame (the kernel cancels a
+// plane), the sigma of white noise on a flat grey frame, the same on BGR
+// (through OpenCV's grey) and on gray, and bad input refused.
+TEST(NoiseSigma, IsTheSigmaOfWhiteNoiseAndZeroOnAPlane) {
+  EXPECT_EQ(aie::metrics::noise_sigma(cv::Mat(32, 32, CV_8UC3, cv::Scalar::all(90))), 0.0);
+  cv::Mat ramp(64, 64, CV_8UC1);
+  for (int r = 0; r < ramp.rows; ++r)
+    for (int c = 0; c < ramp.cols; ++c) ramp.at<uchar>(r, c) = static_cast<uchar>(r + 2 * c);
+  EXPECT_EQ(aie::metrics::noise_sigma(ramp), 0.0);
+  cv::Mat noise(480, 640, CV_32F), grey;
+  cv::RNG rng(3);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 5.0);
+  cv::Mat(noise + 128.0f).convertTo(grey, CV_8U);
+  EXPECT_NEAR(aie::metrics::noise_sigma(grey), 5.0, 0.15);
+  cv::Mat bgr;
+  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  EXPECT_DOUBLE_EQ(aie::metrics::noise_sigma(bgr), aie::metrics::noise_sigma(grey));
+  EXPECT_THROW(aie::metrics::noise_sigma(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(aie::metrics::noise_sigma(cv::Mat(2, 2, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
+  EXPECT_THROW(aie::metrics::noise_sigma(cv::Mat(8, 8, CV_32FC1, cv::Scalar(0))), std::invalid_argument);
+}

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "aie/metrics/metrics.hpp"
 
@@ -106,4 +107,35 @@ TEST(RmsContrast, FallsWithTheVeilAndNotWithTheLightOnRealImages) {
   if (measured == 0) GTEST_SKIP() << "shared data not found: " << dir;
   EXPECT_EQ(aie::metrics::rms_contrast(cv::Mat(16, 16, CV_8UC3, cv::Scalar::all(0))), 0.0);
   EXPECT_THROW(aie::metrics::rms_contrast(cv::Mat()), std::invalid_argument);
+}
+
+// The fusion plugin reads the luma's noise to tell a noisy dark frame, which
+// equalising helps, from a clean one: on real underwater photographs with
+// known Gaussian noise added to the luma, Immerkaer's estimate finds the
+// added sigma over what the scene's texture gives (added in variance, as
+// independent noise adds), within 10 %.
+TEST(NoiseSigma, FindsTheNoiseAddedToRealImages) {
+  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  int measured = 0;
+  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+    cv::Mat grey = cv::imread(dir + name, cv::IMREAD_GRAYSCALE);
+    if (grey.empty()) continue;
+    ++measured;
+    // Darkened to a third (a dark frame's grey levels) and smoothed by 1 px,
+    // as a camera that denoises leaves it: the scene without its own noise.
+    grey.convertTo(grey, CV_8U, 1.0 / 3);
+    cv::GaussianBlur(grey, grey, cv::Size(0, 0), 1.0);
+    const double own = aie::metrics::noise_sigma(grey);
+    cv::RNG rng(7);
+    for (double sigma : {2.0, 4.0, 8.0}) {
+      cv::Mat f, noise(grey.size(), CV_32F), noisy;
+      grey.convertTo(f, CV_32F);
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
+      cv::Mat(f + noise).convertTo(noisy, CV_8U);  // rounded and saturated, as a camera's 8 bits
+      const double est = aie::metrics::noise_sigma(noisy);
+      const double added = std::sqrt(std::max(0.0, est * est - own * own));
+      EXPECT_NEAR(added, sigma, 0.1 * sigma) << name << ": own " << own << ", with noise " << est;
+    }
+  }
+  if (measured == 0) GTEST_SKIP() << "shared data not found: " << dir;
 }

@@ -251,6 +251,7 @@ FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index,
       a.mutable_metrics()->set_brightness(aie::metrics::average_brightness(bgr));
       a.mutable_metrics()->set_uism(aie::metrics::uism(bgr));
       a.mutable_metrics()->set_contrast(aie::metrics::rms_contrast(bgr));
+      a.mutable_metrics()->set_noise(aie::metrics::noise_sigma(bgr));
       r.assess_ms = ms_since(t0);
 
       t0 = std::chrono::steady_clock::now();

@@ -231,6 +231,40 @@ double rms_contrast(const cv::Mat& img) {
   return std::sqrt(std::max(0.0, sum_sq / n - mean * mean)) / mean;
 }
 
+double noise_sigma(const cv::Mat& img) {
+  if (img.empty()) throw std::invalid_argument("noise_sigma: image is empty");
+  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
+    throw std::invalid_argument("noise_sigma: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  if (img.rows < 3 || img.cols < 3) throw std::invalid_argument("noise_sigma: image smaller than 3x3");
+  thread_local cv::Mat grey_buf;
+  const cv::Mat* g = &img;
+  if (img.type() == CV_8UC3) {
+    cv::cvtColor(img, grey_buf, cv::COLOR_BGR2GRAY);
+    g = &grey_buf;
+  }
+  // The kernel is separable, [1 -2 1]^T [1 -2 1]: the horizontal second
+  // difference of three rows, combined vertically, in integers (exact).
+  const int w = g->cols, h = g->rows;
+  std::vector<int> d0(w), d1(w), d2(w);
+  auto second_diff = [&](int r, std::vector<int>& d) {
+    const uchar* p = g->ptr<uchar>(r);
+    for (int c = 1; c + 1 < w; ++c) d[c] = p[c - 1] - 2 * p[c] + p[c + 1];
+  };
+  second_diff(0, d0);
+  second_diff(1, d1);
+  uint64_t sum = 0;
+  for (int r = 2; r < h; ++r) {
+    second_diff(r, d2);
+    uint64_t row = 0;
+    for (int c = 1; c + 1 < w; ++c) row += static_cast<uint64_t>(std::abs(d0[c] - 2 * d1[c] + d2[c]));
+    sum += row;
+    std::swap(d0, d1);
+    std::swap(d1, d2);
+  }
+  const double n = static_cast<double>(w - 2) * (h - 2);
+  return std::sqrt(3.14159265358979323846 / 2.0) * static_cast<double>(sum) / (6.0 * n);
+}
+
 double uicm(const cv::Mat& bgr, const UiqmOptions& o) {
   require_block_size(o, "uicm");
   require_bgr8(bgr, "uicm", kMinImageSide);

@@ -61,6 +61,15 @@ std::string measurements_csv(const aie::host::FrameEnhancement& enh) {
   return o.str();
 }
 
+// frames.csv's last column, the luma's noise sigma (grey levels), empty
+// without a classifier: appended, so readers of the earlier columns keep working.
+std::string noise_csv(const aie::host::FrameEnhancement& enh) {
+  std::ostringstream o;
+  const auto& m = enh.assessment.metrics();
+  if (m.has_noise()) o << std::fixed << std::setprecision(4) << m.noise();
+  return o.str();
+}
+
 aie::eval::Trajectory to_trajectory(const std::vector<aie::slam::StampedPose>& poses, int64_t only_map = -1) {
   aie::eval::Trajectory t;
   for (const auto& p : poses) {
@@ -454,7 +463,7 @@ void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
 
 FramesCsv::FramesCsv(const std::string& path) : file_(path) {
   file_.append("index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
-               "contrast,confidence,error,map,relocalized,collapse\n");
+               "contrast,confidence,error,map,relocalized,collapse,noise\n");
 }
 
 void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,
@@ -465,7 +474,7 @@ void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEn
         << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
         << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << ','
       << (tr.has_pose ? tr.map_id : -1) << ',' << (tr.relocalized ? 1 : 0) << ','
-      << (tr.map_collapsed ? 1 : 0) << '\n';
+      << (tr.map_collapsed ? 1 : 0) << ',' << noise_csv(enh) << '\n';
   file_.append(row.str());
 }
 

@@ -35,6 +35,16 @@ double average_brightness(const cv::Mat& bgr_or_gray);
 // (plugins/fusion/README.md, "When the plan is lighter than the label").
 double rms_contrast(const cv::Mat& bgr_or_gray);
 
+// Noise sigma of the luma in grey levels: Immerkaer's fast noise variance
+// estimate (1996), sqrt(pi/2) / (6 (W-2) (H-2)) times the sum of |L * N| over
+// the interior, N = [1 -2 1; -2 4 -2; 1 -2 1] the difference of two
+// Laplacians, which cancels a locally planar image and keeps white noise.
+// The luma is OpenCV's 8-bit grey (BGR2GRAY; gray: the gray value). The
+// fusion plugin reads a dark frame with little noise as one that equalising
+// would not help (plugins/fusion/README.md). Texture and edges add to it, so
+// it is an upper bound of the sensor's noise; 0 for a flat frame.
+double noise_sigma(const cv::Mat& bgr_or_gray);
+
 // Which reading of a metric to follow where implementations and the paper differ.
 enum class Convention {
   kCompatible,  // the widely used implementation (default; matches reference values)

@@ -155,6 +155,13 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
       veto << "not turbid: contrast " << a.metrics().contrast() << " >= " << c.turbid_max_contrast << "; ";
     }
   }
+  // After the turbidity check, which reads a dark frame's contrast as the
+  // lamp's and so must still see the frame as dark: a clean dark frame keeps
+  // its dehazing and loses only the equalisation.
+  if (dark && c.dark_min_noise > 0 && a.metrics().has_noise() && a.metrics().noise() < c.dark_min_noise) {
+    dark = false;
+    veto << "not equalised: noise " << a.metrics().noise() << " < " << c.dark_min_noise << "; ";
+  }
   // The parameters follow the (smoothed) levels; the checks above, the frame.
   const double brightness =
       levels && levels->brightness ? *levels->brightness : a.metrics().brightness();

@@ -50,11 +50,16 @@ struct StrategyConfig {
   //    dark_max_brightness; turbid, on a frame that is not dark, an RMS
   //    contrast under turbid_max_contrast (a veil lowers the contrast; in the
   //    dark the lamp's spot sets it, so there the label decides).
-  // A measurement the host did not send vetoes nothing. 0 / 4 / 1 turn the
-  // checks off.
+  //  - a dark frame is equalised only where its luma's noise (Immerkaer's
+  //    estimate, grey levels) reaches dark_min_noise: equalising pays on a
+  //    noisy dark frame and is neutral to harmful on a clean one. It removes
+  //    only the darkness treatment; a dark turbid frame is still dehazed.
+  // A measurement the host did not send vetoes nothing. 0 / 4 / 1 / 0 turn
+  // the checks off.
   double min_confidence = 0.5;
   double dark_max_brightness = 1.45;
   double turbid_max_contrast = 0.15;
+  double dark_min_noise = 0.0;
 };
 
 // 0 at `lo`, 1 at `hi`, clamped.

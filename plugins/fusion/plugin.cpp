@@ -43,6 +43,8 @@ class FusionPlugin : public aie::sdk::Fusion {
                      "brightness at or over which a frame is not treated as dark, whatever its label (4: off)"),
         number_param("turbid_max_contrast", d.turbid_max_contrast, 0.0, 1.0,
                      "RMS contrast at or over which a frame that is not dark is not dehazed, whatever its label (1: off)"),
+        number_param("dark_min_noise", d.dark_min_noise, 0.0, 20.0,
+                     "luma noise (Immerkaer, grey levels) under which a dark frame is not equalised; its dehazing stays (0: off)"),
         number_param("smoothing_time", kSmoothingTime, 0.0, 5.0,
                      "time constant of the brightness and UISM the parameters derive from (0: each frame's own)", "s"),
     };
@@ -74,6 +76,7 @@ class FusionPlugin : public aie::sdk::Fusion {
     cfg_.min_confidence = p.number("min_confidence");
     cfg_.dark_max_brightness = p.number("dark_max_brightness");
     cfg_.turbid_max_contrast = p.number("turbid_max_contrast");
+    cfg_.dark_min_noise = p.number("dark_min_noise");
     if (cfg_.brightness_bright <= cfg_.brightness_dark)
       throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: brightness_bright must exceed brightness_dark", "brightness_bright");
     if (cfg_.uism_clear <= cfg_.uism_turbid)

@@ -262,6 +262,30 @@ TEST(FusionPlugin, TheChecksCanBeTurnedOff) {
   EXPECT_EQ(plugins_of(off.plan(measured("lowlight", 1.65, 0.19))), "clahe_sub");
 }
 
+// Equalising a dark frame pays where its noise is high: with dark_min_noise
+// set, a clean dark frame is left unequalised and says why, a noisy one is
+// equalised as before, and a clean dark turbid frame keeps its dehazing (the
+// contrast check still sees it as dark, so the lamp's spot does not veto it).
+TEST(FusionPlugin, ACleanDarkFrameIsNotEqualisedWhenAskedButStillDehazed) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"), numbers({{"dark_min_noise", 2.0}}));
+  auto with_noise = [](aie::v1::FrameAssessment a, double noise) {
+    a.mutable_metrics()->set_noise(noise);
+    return a;
+  };
+  auto clean = f.plan(with_noise(measured("lowlight", 0.5, 0.4), 1.5));
+  EXPECT_EQ(plugins_of(clean), "none");
+  EXPECT_NE(clean.reason().find("not equalised: noise 1.5 < 2"), std::string::npos) << clean.reason();
+  EXPECT_EQ(plugins_of(f.plan(with_noise(measured("lowlight", 0.5, 0.4), 3.0))), "clahe_sub");
+  auto clean_turbid = f.plan(with_noise(measured("lowlight_turbid", 0.3, 0.4), 1.5));
+  ASSERT_FALSE(clean_turbid.stages().empty()) << clean_turbid.reason();
+  EXPECT_EQ(clean_turbid.stages(0).step().plugin(), "dcp_uti") << clean_turbid.reason();
+  // Off by default, and a host that sends no noise vetoes nothing.
+  Fusion by_default(reg.get("fusion"));
+  EXPECT_EQ(plugins_of(by_default.plan(with_noise(measured("lowlight", 0.5, 0.4), 0.5))), "clahe_sub");
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight", 0.5, 0.4))), "clahe_sub");
+}
+
 namespace {
 
 // A frame of a run at 20 fps.

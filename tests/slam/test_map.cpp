@@ -211,6 +211,22 @@ TEST(KeyframeCulling, AFramesCoverageCountsItsInliersSeenByThreeKeyframes) {
   EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 0).covered, 0);
 }
 
+// A revisit's own new point, looked for by fusion in older keyframes that view
+// it without finding a twin there: the keyframe decision counts those views
+// as observers (culling does not).
+TEST(KeyframeCulling, AFramesCoverageCanCountOldViewsWithoutATwin) {
+  // Points 0..49 are seen by 0, 1, 2; points 50..59 only by 2 and 3, the revisit's.
+  SmallMap m(4, 60, [](int i) { return i < 50 ? std::vector<int>{0, 1, 2} : std::vector<int>{2, 3}; });
+  const KeyFrame& view = *m.keyframes[3];
+  std::vector<std::shared_ptr<MapPoint>> points = m.keyframes[2]->map_points;
+  std::vector<bool> outlier(points.size(), false);
+  EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1, true).covered, 50);
+  for (int i = 50; i < 60; ++i) points[i]->old_views_without_twin = 1;  // keyframe 0 views them, no twin
+  EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1, true).covered, 60);
+  EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1).covered, 50);
+  EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[3]));
+}
+
 // The decision on top of the count: covered beyond the ratio, and still
 // tracking half of the reference keyframe's points.
 TEST(KeyframeCulling, ACoveredViewNeedsNoKeyframeWhileItTracksHalfTheReference) {

@@ -410,7 +410,8 @@ std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, c
   return pairs;
 }
 
-int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px) {
+int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px,
+         std::vector<MapPoint*>* unmatched_in_view) {
   const Features& f = *kf.features;
   const CameraGeometry& cam = *kf.camera;
   const ScalePyramid& pyr = *kf.pyramid;
@@ -440,7 +441,10 @@ int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& p
         best_i = c;
       }
     }
-    if (best_i < 0 || best > kMatchThresholdLow) continue;
+    if (best_i < 0 || best > kMatchThresholdLow) {
+      if (unmatched_in_view) unmatched_in_view->push_back(mp.get());
+      continue;
+    }
     const std::shared_ptr<MapPoint> existing = kf.map_points[best_i];
     if (existing && !existing->bad) {
       if (existing->observations.size() >= mp->observations.size()) {

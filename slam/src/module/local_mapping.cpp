@@ -19,16 +19,17 @@ constexpr double kMaxCosParallax = 0.9998;  // ORB-SLAM's least parallax of a ne
 
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
                              const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
-                             uint64_t one_observer_before) {
+                             uint64_t one_observer_before, bool count_views_without_twin) {
   PointCoverage c;
   for (size_t i = 0; i < points.size(); ++i) {
     const auto& mp = points[i];
     if (!mp || mp->bad || (outlier && (*outlier)[i])) continue;
     ++c.considered;  // a point too few keyframes see makes the view useful
-    if (static_cast<int>(mp->observations.size()) < min_observers) continue;
+    const int old_views = count_views_without_twin ? mp->old_views_without_twin : 0;
+    if (static_cast<int>(mp->observations.size()) + old_views < min_observers) continue;
     const int level = features.keypoints[i].octave;
-    int others = 0;
-    bool old_one = false;
+    int others = old_views;
+    bool old_one = old_views > 0;
     for (const auto& [kid, obs] : mp->observations) {
       if (obs.first == self || obs.first->bad) continue;
       if (obs.first->features->keypoints[obs.second].octave > level + 1) continue;
@@ -333,11 +334,19 @@ void LocalMapping::fuse_with_neighbours(Map& map, KeyFrame& kf) {
     }
   }
   // This keyframe's points into the neighbours...
+  const uint64_t window = static_cast<uint64_t>(std::max(0, config_.local_ba_window));
+  std::vector<MapPoint*> unmatched;
   for (KeyFrame* target : targets) {
     std::vector<std::shared_ptr<MapPoint>> points;
     for (const auto& mp : kf.map_points)
       if (mp && !mp->bad) points.push_back(mp);
-    fuse(map, *target, points);
+    // A keyframe older than the local BA window that views this keyframe's
+    // own new point without a twin for it: the point's ground was seen before.
+    const bool old_target = target->id + window < kf.id;
+    unmatched.clear();
+    fuse(map, *target, points, 3.0, old_target ? &unmatched : nullptr);
+    for (MapPoint* mp : unmatched)
+      if (!mp->bad && mp->first_keyframe_id == kf.id) ++mp->old_views_without_twin;
   }
   // ...and the neighbours' points into this keyframe.
   std::vector<std::shared_ptr<MapPoint>> candidates;

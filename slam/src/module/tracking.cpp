@@ -539,9 +539,11 @@ KeyframeDecision Tracking::decide_keyframe(const Frame& frame, int inliers) cons
   if (config_.threaded) figures.mapping_idle = local_mapping_.idle();
   figures.mapping_queued = local_mapping_.queued();
   // The policy calls `coverage` from within this call, under the lock held here.
+  // Old keyframes that view a revisit's own new points without a twin count
+  // as observers: those points would otherwise make every next frame look new.
   return keyframe_policy_.decide(figures, [&frame](uint64_t one_observer_before) AIE_REQUIRES(map_data) {
     return point_coverage(*frame.features, frame.map_points, &frame.outlier, nullptr, kCoveringKeyframes,
-                          one_observer_before);
+                          one_observer_before, true);
   });
 }
 

@@ -93,6 +93,10 @@ class MapPoint {
   uint64_t marked_for_local_ba AIE_GUARDED_BY(map_data) = UINT64_MAX;
   uint64_t marked_for_fuse AIE_GUARDED_BY(map_data) = UINT64_MAX;
   uint64_t marked_local_points AIE_GUARDED_BY(map_data) = UINT64_MAX;
+  // Keyframes older than the local BA window that view the point but in which
+  // fusion found no twin of it: a revisit's fresh triangulation of ground the
+  // first pass already saw. The keyframe decision counts them as covering it.
+  int old_views_without_twin AIE_GUARDED_BY(map_data) = 0;
 
   void add_observation(KeyFrame* keyframe, int index) AIE_REQUIRES(map_data);
   double found_ratio() const AIE_REQUIRES(map_data) { return static_cast<double>(found) / visible; }

@@ -76,9 +76,11 @@ std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, c
     AIE_REQUIRES(map_data);
 
 // Projects points into kf: merges with the point already there or adds an
-// observation. Returns the number fused.
-int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px = 3.0)
-    AIE_REQUIRES(map_data);
+// observation. Returns the number fused. `unmatched_in_view`, when given,
+// collects the points that kf views (in the image, within their scale range
+// and viewing angle) but that matched none of its features.
+int fuse(Map& map, KeyFrame& kf, const std::vector<std::shared_ptr<MapPoint>>& points, double radius_px = 3.0,
+         std::vector<MapPoint*>* unmatched_in_view = nullptr) AIE_REQUIRES(map_data);
 
 // Keeps the matches in the three most populated rotation bins (30 bins).
 // angle_diffs[i] < 0 marks an absent match; returns the indices to drop.

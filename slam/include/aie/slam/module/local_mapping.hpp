@@ -32,7 +32,10 @@ class KeyFrameDatabase;
 // How many of a view's points (those not flagged as outliers) are covered:
 // seen by at least `min_observers` keyframes other than `self` at the same or
 // a finer scale (keypoint level + 1), one of them with an id below
-// `one_observer_before` (by default any). Caller holds the map mutex.
+// `one_observer_before` (by default any). With `count_views_without_twin`,
+// the old keyframes that view a point without a twin of it
+// (MapPoint::old_views_without_twin) count as old observers too. Caller
+// holds the map mutex.
 struct PointCoverage {
   int considered = 0;
   int covered = 0;
@@ -40,7 +43,8 @@ struct PointCoverage {
 };
 PointCoverage point_coverage(const Features& features, const std::vector<std::shared_ptr<MapPoint>>& points,
                              const std::vector<bool>* outlier, const KeyFrame* self, int min_observers,
-                             uint64_t one_observer_before = ~uint64_t{0}) AIE_REQUIRES(map_data);
+                             uint64_t one_observer_before = ~uint64_t{0}, bool count_views_without_twin = false)
+    AIE_REQUIRES(map_data);
 
 // Keyframes that must also see a point for it to count as covered (ORB-SLAM's culling rule).
 constexpr int kCoveringKeyframes = 3;

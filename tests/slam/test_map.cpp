@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "aie/slam/data/map.hpp"
+#include "aie/slam/feature/orb_matcher.hpp"
 #include "aie/slam/module/local_mapping.hpp"
 #include "aie/slam/module/tracking.hpp"
 #include "aie/slam/timing.hpp"
@@ -225,6 +226,33 @@ TEST(KeyframeCulling, AFramesCoverageCanCountOldViewsWithoutATwin) {
   EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1, true).covered, 60);
   EXPECT_EQ(point_coverage(*view.features, points, &outlier, nullptr, kCoveringKeyframes, 1).covered, 50);
   EXPECT_FALSE(is_redundant_keyframe(*m.keyframes[3]));
+}
+
+// Fusion reports the points a keyframe views but holds no twin of (local
+// mapping counts them on a revisit's new points as views without a twin).
+TEST(KeyframeCulling, FusionReportsThePointsAKeyframeViewsWithoutATwin) {
+  SmallMap m(2, 40, [](int) { return std::vector<int>{0, 1}; });
+  std::vector<std::shared_ptr<MapPoint>> points;
+  for (const auto& w : m.points) {
+    points.push_back(w.lock());
+    points.back()->descriptor = cv::Mat::zeros(1, 32, CV_8U);
+  }
+  // Keyframe 2 sees the same place, but none of its features looks like the points.
+  Frame unlike = m.fx.make_frame(2, test::row_pose(0), 0.0);
+  auto features = std::make_shared<Features>(*unlike.features);
+  features->descriptors.setTo(cv::Scalar(255));
+  unlike.features = features;
+  auto elsewhere = std::make_shared<KeyFrame>(2, 0, unlike);
+  m.map.add_keyframe(elsewhere);
+  std::vector<MapPoint*> unmatched;
+  EXPECT_EQ(fuse(m.map, *elsewhere, points, 3.0, &unmatched), 0);
+  EXPECT_EQ(unmatched.size(), points.size());
+  // Keyframe 3 holds a twin of each: none is reported.
+  auto twins = std::make_shared<KeyFrame>(3, 0, m.fx.make_frame(3, test::row_pose(0), 0.0));
+  m.map.add_keyframe(twins);
+  unmatched.clear();
+  EXPECT_EQ(fuse(m.map, *twins, points, 3.0, &unmatched), 40);
+  EXPECT_TRUE(unmatched.empty());
 }
 
 // The decision on top of the count: covered beyond the ratio, and still

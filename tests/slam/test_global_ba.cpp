@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "aie/slam/data/map.hpp"
 #include "aie/slam/module/global_ba.hpp"
@@ -194,6 +195,37 @@ TEST(GlobalBaRunner, AnAbortBeforeTheSolveLeavesTheMapAlone) {
   EXPECT_EQ(same(before, snapshot(*row.map)), std::make_pair(kKeyframes, kPoints));
   ASSERT_EQ(t.runner.events().size(), 1u);
   EXPECT_TRUE(t.runner.events()[0].aborted);
+}
+
+// A loop in another map (tracking left the BA's map and started a new one)
+// moves nothing of the BA's map: its BA ends and is applied rather than
+// dropped. A correction of its own map (here a merge's second map) aborts it.
+TEST(GlobalBaRunner, ACorrectionOfAnotherMapLetsItEndAndBeApplied) {
+  RowMap row, reference;
+  const Snapshot ba_result = solved(reference);
+  Threads t;
+  Map other(1);
+  t.runner.hold_at(GlobalBaRunner::HoldPoint::before_solve);
+  t.runner.start(row.map, 1.0);
+  t.runner.wait_until_held();
+  bool aborted = true;
+  // From the loop thread, as the system calls it; the hold is released once
+  // the stop is under way, so an abort (wrongly) sent would reach the solve.
+  std::thread loop_thread([&] { aborted = t.runner.stop_before_moving(&other); });
+  t.runner.release();
+  loop_thread.join();
+  EXPECT_FALSE(aborted);
+  EXPECT_EQ(same(ba_result, snapshot(*row.map)), std::make_pair(kKeyframes, kPoints));
+  ASSERT_EQ(t.runner.events().size(), 1u);
+  EXPECT_FALSE(t.runner.events()[0].aborted);
+
+  t.runner.hold_at(GlobalBaRunner::HoldPoint::before_solve);
+  t.runner.start(row.map, 2.0);
+  t.runner.wait_until_held();
+  EXPECT_TRUE(t.runner.stop_before_moving(&other, row.map.get()));
+  ASSERT_EQ(t.runner.events().size(), 2u);
+  EXPECT_TRUE(t.runner.events()[1].aborted);
+  EXPECT_FALSE(t.runner.stop_before_moving(row.map.get()));  // none runs
 }
 
 // A merge found, the BA stopped, and then refused under the lock (a keyframe

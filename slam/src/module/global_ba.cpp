@@ -57,6 +57,12 @@ bool GlobalBaRunner::stop(bool abort) {
   return last_aborted_;
 }
 
+bool GlobalBaRunner::stop_before_moving(const Map* moving, const Map* also) {
+  if (!thread_.joinable()) return false;
+  const Map* running = map_.get();
+  return stop(running == moving || (also && running == also));
+}
+
 void GlobalBaRunner::restart_aborted() {
   if (!last_aborted_ || !map_) return;
   const std::shared_ptr<Map> map = map_;  // start() sets map_ again

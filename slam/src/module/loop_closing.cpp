@@ -108,9 +108,10 @@ void LoopClosing::process(const Job& queued) {
                 static_cast<unsigned long long>(job.keyframe->id), d.candidates, d.consistent, d.best_sim3_inliers,
                 d.refused_as_implausible ? ", refused by the drift bound" : "");
   if (!loop) return;
-  // A global BA still running is of the map before this loop: stopped, and
-  // one started after the correction.
-  global_ba_.stop(true);
+  // A global BA still running on this map is of the map before this loop:
+  // stopped, and one started after the correction (one of another map ends
+  // and is applied first).
+  global_ba_.stop_before_moving(job.map.get());
   ScopedStep step(times_, "loop_correct");
   // Local mapping stops between two keyframes: a local BA it solved from a
   // copy made before the correction would write the old poses back.
@@ -161,8 +162,9 @@ bool LoopClosing::try_merge(const Job& job) {
   // Only into the map tracking is in: the other map's keyframes are moved,
   // and tracking must not be in them.
   if (!other || other == job.map || atlas_.active_map() != job.map) return false;
-  // A global BA still running is of the map(s) before the merge.
-  const bool ba_aborted = global_ba_.stop(true);
+  // A global BA still running on one of the two maps is of the maps before
+  // the merge.
+  const bool ba_aborted = global_ba_.stop_before_moving(job.map.get(), other.get());
   ScopedStep step(times_, "merge_correct");
   // As for a loop: local mapping stops between two keyframes, so no BA copied
   // out before the merge writes the old poses back.

@@ -43,6 +43,13 @@ class GlobalBaRunner {
   // Without `abort` it runs to its end and is applied. No-op when none runs.
   // True when it aborted one (it had not been applied yet).
   bool stop(bool abort) AIE_EXCLUDES(map_data, hold_mutex_, events_mutex_);
+  // Before a correction moves `moving` (a loop's map; a merge's two maps as
+  // `moving` and `also`): a BA of one of them is aborted, as stop(true); a BA
+  // of another map runs to its end and is applied, since nothing moves its
+  // map (a loop in a new map after tracking left the BA's one). True when it
+  // aborted one.
+  bool stop_before_moving(const Map* moving, const Map* also = nullptr)
+      AIE_EXCLUDES(map_data, hold_mutex_, events_mutex_);
   // Starts again the BA that stop() last aborted, for a caller whose
   // correction did not happen after all (a merge refused under the lock).
   void restart_aborted() AIE_EXCLUDES(map_data, hold_mutex_, events_mutex_);

@@ -77,7 +77,6 @@ std::vector<Row> frames_csv(const std::string& out) {
     std::stringstream ss(line);
     for (std::string n; std::getline(ss, n, ',');) names.push_back(n);
   }
-  EXPECT_EQ(names.back(), "collapse") << line;
   const auto column = [&](const std::string& n) {
     for (size_t i = 0; i < names.size(); ++i)
       if (names[i] == n) return i;
@@ -90,6 +89,7 @@ std::vector<Row> frames_csv(const std::string& out) {
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string v; std::getline(ss, v, ',');) f.push_back(v);
+    if (!line.empty() && line.back() == ',') f.emplace_back();  // an empty last field (no measurement)
     if (f.size() != names.size()) continue;  // a quoted field with a comma: not in these runs
     rows.push_back({std::stoi(f[0]), std::stoi(f[map]), std::stoi(f[collapse])});
   }

@@ -15,5 +15,5 @@ endif()
 # noise, colour) of the simulator's frames against other footage, after an
 # optional codec or colour transformation; a measuring tool, not a test.
 add_executable(sim_frame_stats sim_frame_stats.cpp)
-target_link_libraries(sim_frame_stats PRIVATE Boost::program_options opencv_core opencv_imgproc opencv_imgcodecs
-  opencv_videoio)
+target_link_libraries(sim_frame_stats PRIVATE aie_metrics Boost::program_options opencv_core opencv_imgproc
+  opencv_imgcodecs opencv_videoio)

@@ -24,6 +24,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "aie/metrics/metrics.hpp"
+
 namespace fs = std::filesystem;
 namespace po = boost::program_options;
 
@@ -75,11 +77,7 @@ std::vector<double> measure(const cv::Mat& bgr) {
   const std::vector<float> luma = values(g);
   s[4] = quantile(luma, 0.01);
   s[5] = quantile(luma, 0.5);
-  // Immerkaer's estimate of the luma's noise sigma.
-  const cv::Mat k = (cv::Mat_<float>(3, 3) << 1, -2, 1, -2, 4, -2, 1, -2, 1);
-  cv::Mat lap;
-  cv::filter2D(g, lap, CV_32F, k);
-  s[6] = std::sqrt(M_PI / 2) * cv::mean(cv::abs(lap(cv::Rect(1, 1, g.cols - 2, g.rows - 2))))[0] / 6.0;
+  s[6] = aie::metrics::noise_sigma(grey);  // the estimate the host sends the fusion
   const cv::Scalar c = cv::mean(bgr);
   const double total = c[0] + c[1] + c[2] + 1e-6;
   for (int i = 0; i < 3; ++i) s[7 + i] = c[i] / total;

@@ -70,10 +70,15 @@ TEST(BenchmarkE2E, TheAdaptiveMissionLeavesUnseenClearWaterAlone) {
                           out.string() + " > " + (out.string() + ".stdout");
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::istringstream frames(slurp(out / "runs" / "I_normal__default__1" / "frames.csv"));
+  const auto split = [](const std::string& row) {
+    std::vector<std::string> cells;
+    std::istringstream in(row);
+    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
   std::string line;
   ASSERT_TRUE(std::getline(frames, line));
-  std::vector<std::string> header;
-  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const std::vector<std::string> header = split(line);
   const auto column = [&](const std::string& name) {
     return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
@@ -82,8 +87,7 @@ TEST(BenchmarkE2E, TheAdaptiveMissionLeavesUnseenClearWaterAlone) {
   ASSERT_LT(label_col, header.size());
   int rows = 0, not_normal = 0, enhanced = 0;
   while (std::getline(frames, line)) {
-    std::vector<std::string> cells;
-    for (std::istringstream c(line); std::getline(c, line, ',');) cells.push_back(line);
+    const std::vector<std::string> cells = split(line);
     ASSERT_GT(cells.size(), chain_col);
     ++rows;
     if (cells[label_col] != "normal") ++not_normal;

@@ -26,10 +26,10 @@ aie::eval::Trajectory load(const std::string& path, const std::string& format, c
 }
 
 int run_eval(int argc, char** argv) {
-  std::string estimate, groundtruth, align, plot, rpe_unit, est_format, gt_format, est_times, gt_times;
+  std::string estimate, groundtruth, align, plot, errors, rpe_unit, est_format, gt_format, est_times, gt_times;
   aie::eval::EvalOptions o;
   po::options_description desc(
-      "aie eval --estimate E --groundtruth G [--align sim3|se3|none] [--max-dt S] [--json] [--plot FILE.png]\n\n"
+      "aie eval --estimate E --groundtruth G [--align sim3|se3|none] [--max-dt S] [--json] [--plot FILE.png] [--errors FILE.csv]\n\n"
       "Associates poses by timestamp, aligns the estimate with Umeyama (sim3: with scale, for\n"
       "monocular SLAM), and reports ATE (translation part), RPE and the fraction of the ground\n"
       "truth's time covered by the estimate, as evo / the TUM benchmark define them.\n\nOptions");
@@ -47,7 +47,9 @@ int run_eval(int argc, char** argv) {
       "est-times", po::value<std::string>(&est_times), "timestamps file for a KITTI estimate")(
       "gt-times", po::value<std::string>(&gt_times), "timestamps file for a KITTI ground truth")(
       "json", "print one JSON object instead of a table")(
-      "plot", po::value<std::string>(&plot), "write top/side views and the error over time to a PNG");
+      "plot", po::value<std::string>(&plot), "write top/side views and the error over time to a PNG")(
+      "errors", po::value<std::string>(&errors),
+      "write each matched pose's time, positions (ground truth, aligned estimate) and ATE to a CSV");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -76,6 +78,7 @@ int run_eval(int argc, char** argv) {
     const aie::eval::Trajectory gt = load(groundtruth, gt_format, gt_times);
     const aie::eval::EvalResult r = aie::eval::evaluate(est, gt, o);
     if (!plot.empty()) aie::eval::plot_result(r, gt, plot, estimate);
+    if (!errors.empty()) aie::eval::write_errors_csv(r, errors);
     if (vm.count("json")) {
       std::cout << aie::eval::to_json(r) << '\n';
     } else {
@@ -93,6 +96,7 @@ int run_eval(int argc, char** argv) {
       row("RPE trans [m]", r.rpe_trans);
       row("RPE rot [deg]", r.rpe_rot);
       if (!plot.empty()) std::printf("plot: %s\n", plot.c_str());
+      if (!errors.empty()) std::printf("errors: %s\n", errors.c_str());
     }
   } catch (const std::invalid_argument& e) {
     std::cerr << "aie eval: " << e.what() << '\n';

@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
+#include <vector>
 #include <sys/stat.h>
 
 using namespace aie::eval;
@@ -295,6 +297,46 @@ TEST(EvalPlot, WritesAReadablePng) {
   cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(grey < 128), 2000);  // axes, labels and curves were drawn
   std::remove(png.c_str());
+}
+
+// The per-pose CSV is what a user sorts to find the frames that carry the
+// error: one row per matched pose, and its errors are the ATE's own.
+TEST(EvalErrorsCsv, HoldsEveryMatchedPoseAndTheAteOfEach) {
+  if (!exists(kEvoData + "freiburg1_xyz-groundtruth.txt")) GTEST_SKIP() << "shared data not found at " << kEvoData;
+  const EvalResult r = evaluate(read_tum(kEvoData + "freiburg1_xyz-ORB_kf_mono.txt"),
+                                read_tum(kEvoData + "freiburg1_xyz-groundtruth.txt"), EvalOptions{});
+  const std::string csv = std::string(AIE_BINARY_DIR) + "/test_eval_errors.csv";
+  write_errors_csv(r, csv);
+  std::ifstream in(csv);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "time,gt_x,gt_y,gt_z,est_x,est_y,est_z,ate");
+  size_t rows = 0;
+  double sum_sq = 0, last_time = -1;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 8u) << line;
+    EXPECT_GT(v[0], last_time);
+    last_time = v[0];
+    const double dist = std::sqrt((v[1] - v[4]) * (v[1] - v[4]) + (v[2] - v[5]) * (v[2] - v[5]) +
+                                  (v[3] - v[6]) * (v[3] - v[6]));
+    EXPECT_NEAR(dist, v[7], 1e-6);
+    sum_sq += v[7] * v[7];
+    ++rows;
+  }
+  EXPECT_EQ(rows, r.matched);
+  EXPECT_NEAR(std::sqrt(sum_sq / rows), r.ate.rms, 1e-6);
+  std::remove(csv.c_str());
+  // A file that cannot be written is an error that names it, and leaves nothing behind.
+  const std::string bad = std::string(AIE_BINARY_DIR) + "/no_such_dir/errors.csv";
+  try {
+    write_errors_csv(r, bad);
+    ADD_FAILURE() << "no error for " << bad;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
 }
 
 // evo's stored results for KITTI 00 (res_files/*.zip, stats.json).

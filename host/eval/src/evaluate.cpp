@@ -6,7 +6,10 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <iomanip>
 #include <numeric>
 #include <sstream>
@@ -286,6 +289,27 @@ std::string to_json(const EvalResult& r) {
     << ", \"scale_drift\": " << aie::host::json_number(r.scale_drift) << ", \"align\": \"" << alignment_name(r.options.align) << "\", \"max_dt\": "
     << r.options.max_dt << ", \"rpe_delta\": " << r.options.rpe_delta << ", \"rpe_unit\": \"" << unit << "\"}";
   return o.str();
+}
+
+void write_errors_csv(const EvalResult& result, const std::string& csv_path) {
+  // Written whole to a temporary name, then renamed: a script never reads half a file.
+  const std::string temporary = csv_path + ".tmp";
+  std::FILE* f = std::fopen(temporary.c_str(), "w");
+  if (!f) throw std::runtime_error(csv_path + ": cannot write: " + std::strerror(errno));
+  bool ok = std::fprintf(f, "time,gt_x,gt_y,gt_z,est_x,est_y,est_z,ate\n") > 0;
+  for (size_t i = 0; ok && i < result.times.size(); ++i) {
+    const Eigen::Vector3d& g = result.gt_positions[i];
+    const Eigen::Vector3d& e = result.est_positions[i];
+    ok = std::fprintf(f, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", result.times[i], g.x(), g.y(), g.z(), e.x(),
+                      e.y(), e.z(), result.ate_errors[i]) > 0;
+  }
+  const int saved = errno;
+  ok = (std::fclose(f) == 0) && ok;
+  if (!ok || std::rename(temporary.c_str(), csv_path.c_str()) != 0) {
+    const int err = ok ? errno : saved;
+    std::remove(temporary.c_str());
+    throw std::runtime_error(csv_path + ": cannot write: " + std::strerror(err ? err : EIO));
+  }
 }
 
 }  // namespace aie::eval

@@ -95,6 +95,12 @@ MotionError relative_motion_error(const Trajectory& estimate, const Trajectory& 
 // coverage, coverage_gap, scale, scale_drift (null when NaN), align, max_dt, rpe_delta, rpe_unit.
 std::string to_json(const EvalResult& result);
 
+// Writes one CSV row per matched pose: time, the ground truth's position,
+// the aligned estimate's and the ATE, so a user can find which frames carry
+// the error (evo's --save_results gives the same per-pose data).
+// Throws std::runtime_error naming the file if it cannot be written whole.
+void write_errors_csv(const EvalResult& result, const std::string& csv_path);
+
 // Draws top and side views of both trajectories and the error over time.
 // Throws std::runtime_error if the file cannot be written.
 void plot_result(const EvalResult& result, const Trajectory& groundtruth, const std::string& png_path,

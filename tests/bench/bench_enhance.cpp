@@ -109,6 +109,12 @@ void BM_NoiseSigma(benchmark::State& state) {
 }
 BENCHMARK(BM_NoiseSigma)->Unit(benchmark::kMillisecond);
 
+// The median 32x32 block contrast, the fusion's dark_turbid_max_block_contrast check: about 1 ms a frame wanted.
+void BM_BlockContrast(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::block_contrast(frame()));
+}
+BENCHMARK(BM_BlockContrast)->Unit(benchmark::kMillisecond);
+
 void BM_Uciqe(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(aie::metrics::uciqe(frame()));
 }

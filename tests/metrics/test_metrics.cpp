@@ -125,3 +125,29 @@ TEST(NoiseSigma, IsTheSigmaOfWhiteNoiseAndZeroOnAPlane) {
   EXPECT_THROW(aie::metrics::noise_sigma(cv::Mat(2, 2, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
   EXPECT_THROW(aie::metrics::noise_sigma(cv::Mat(8, 8, CV_32FC1, cv::Scalar(0))), std::invalid_argument);
 }
+
+// Block contrast: 0 on a flat frame, std / mean of each 32x32 block (a block
+// of two grey levels in equal halves, 60 and 100, reads 20 / 80), the median
+// over blocks with black blocks skipped, pixels past the last whole block
+// ignored, the same on BGR and gray, and bad input refused.
+TEST(BlockContrast, IsTheMedianBlocksStdOverMean) {
+  EXPECT_EQ(aie::metrics::block_contrast(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(90))), 0.0);
+  EXPECT_EQ(aie::metrics::block_contrast(cv::Mat(64, 64, CV_8UC1, cv::Scalar(0))), 0.0);
+  // Three blocks in a row: halves 60/100 (0.25), black (skipped), halves 90/110 (0.1);
+  // and 20 columns past the last block that would change the median if read.
+  cv::Mat g(32, 116, CV_8UC1, cv::Scalar(0));
+  g(cv::Rect(0, 0, 16, 32)).setTo(60);
+  g(cv::Rect(16, 0, 16, 32)).setTo(100);
+  g(cv::Rect(64, 0, 32, 16)).setTo(90);
+  g(cv::Rect(64, 16, 32, 16)).setTo(110);
+  g(cv::Rect(96, 0, 20, 32)).setTo(200);
+  EXPECT_NEAR(aie::metrics::block_contrast(g), 0.1, 1e-12) << "the lower of the two middle values";
+  g(cv::Rect(32, 0, 32, 32)).setTo(50);  // a flat block (0) now makes three: median 0.1
+  EXPECT_NEAR(aie::metrics::block_contrast(g), 0.1, 1e-12);
+  cv::Mat bgr;
+  cv::cvtColor(g, bgr, cv::COLOR_GRAY2BGR);
+  EXPECT_NEAR(aie::metrics::block_contrast(bgr), aie::metrics::block_contrast(g), 1e-9);
+  EXPECT_THROW(aie::metrics::block_contrast(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(aie::metrics::block_contrast(cv::Mat(31, 64, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
+  EXPECT_THROW(aie::metrics::block_contrast(cv::Mat(32, 32, CV_32FC1, cv::Scalar(0))), std::invalid_argument);
+}

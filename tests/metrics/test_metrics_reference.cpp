@@ -44,6 +44,14 @@ double rel_diff(double got, double want, double floor) {
   return std::fabs(got - want) / std::max(std::fabs(want), floor);
 }
 
+// The luma the metrics read, unrounded.
+cv::Mat luma_of(const cv::Mat& bgr) {
+  cv::Mat f, y;
+  bgr.convertTo(f, CV_32FC3);
+  cv::transform(f, y, cv::Matx13f(0.114f, 0.587f, 0.299f));
+  return y;
+}
+
 }  // namespace
 
 TEST(MetricsReference, MatchesFunieUiqmAndJouUciqeWithinOnePercent) {
@@ -135,6 +143,43 @@ TEST(NoiseSigma, FindsTheNoiseAddedToRealImages) {
       const double est = aie::metrics::noise_sigma(noisy);
       const double added = std::sqrt(std::max(0.0, est * est - own * own));
       EXPECT_NEAR(added, sigma, 0.1 * sigma) << name << ": own " << own << ", with noise " << est;
+    }
+  }
+  if (measured == 0) GTEST_SKIP() << "shared data not found: " << dir;
+}
+
+// The fusion plugin reads a high block contrast on a dark frame as water with
+// no veil: on real underwater photographs darkened to a dark frame's light, a
+// veil I = J t + B (1 - t) lowers the median 32x32 block contrast as t falls,
+// and a uniform pedestal that lifts the mean as much as the veil does lowers
+// it less: the veil also divides each block's std by 1/t, the pedestal keeps it.
+TEST(BlockContrast, FallsWithTheVeilMoreThanWithAPedestalOnRealImages) {
+  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  int measured = 0;
+  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+    const cv::Mat img = cv::imread(dir + name, cv::IMREAD_COLOR);
+    if (img.empty()) continue;
+    ++measured;
+    cv::Mat f, dark;
+    img.convertTo(f, CV_32FC3, 0.4 / 255);  // a dark frame's light
+    f.convertTo(dark, CV_8UC3, 255);
+    const double mean_dark = cv::mean(luma_of(dark))[0];
+    double last = aie::metrics::block_contrast(dark);
+    EXPECT_GT(last, 0.05) << name;
+    for (double t : {0.7, 0.45, 0.25}) {
+      cv::Mat veiled;
+      cv::Mat(f * t + cv::Scalar(0.35, 0.4, 0.2) * (1 - t)).convertTo(veiled, CV_8UC3, 255);
+      const double veil = aie::metrics::block_contrast(veiled);
+      EXPECT_LT(veil, last) << name << " t " << t;
+      last = veil;
+      // The pedestal: the same mean lift on every pixel.
+      const double lift = cv::mean(luma_of(veiled))[0] - mean_dark;
+      cv::Mat lifted;
+      dark.convertTo(lifted, CV_8UC3, 1.0, lift);
+      const double pedestal = aie::metrics::block_contrast(lifted);
+      EXPECT_LT(veil, pedestal) << name << " t " << t;
+      // What separates them is the veil's factor t on the std.
+      EXPECT_NEAR(veil / pedestal, t, 0.15 * t) << name << " t " << t << ": veil " << veil << ", pedestal " << pedestal;
     }
   }
   if (measured == 0) GTEST_SKIP() << "shared data not found: " << dir;

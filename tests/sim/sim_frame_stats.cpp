@@ -58,15 +58,7 @@ std::vector<double> measure(const cv::Mat& bgr) {
   cv::meanStdDev(g, mean, sd);
   s[0] = mean[0];
   s[1] = sd[0] / std::max(1e-6, mean[0]);
-  // Median over 16x16 blocks of the block's std / mean: the fine texture.
-  std::vector<float> blocks;
-  for (int y = 0; y + 16 <= g.rows; y += 16)
-    for (int x = 0; x + 16 <= g.cols; x += 16) {
-      cv::Scalar bm, bs;
-      cv::meanStdDev(g(cv::Rect(x, y, 16, 16)), bm, bs);
-      blocks.push_back(static_cast<float>(bs[0] / std::max(1.0, bm[0])));
-    }
-  s[2] = quantile(blocks, 0.5);
+  s[2] = aie::metrics::block_contrast(bgr);  // median 32x32 block std / mean, as the host sends the fusion
   // Median 15 px dark channel over the 95th percentile of the brightest channel: the veil.
   std::vector<cv::Mat> ch;
   cv::split(bgr, ch);

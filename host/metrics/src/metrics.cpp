@@ -231,6 +231,49 @@ double rms_contrast(const cv::Mat& img) {
   return std::sqrt(std::max(0.0, sum_sq / n - mean * mean)) / mean;
 }
 
+double block_contrast(const cv::Mat& img) {
+  if (img.empty()) throw std::invalid_argument("block_contrast: image is empty");
+  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
+    throw std::invalid_argument("block_contrast: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  constexpr int b = kBlockContrastSide;
+  if (img.rows < b || img.cols < b)
+    throw std::invalid_argument("block_contrast: image is " + std::to_string(img.cols) + "x" +
+                                std::to_string(img.rows) + ", needs at least 32x32");
+  const bool gray = img.type() == CV_8UC1;
+  const int nx = img.cols / b, ny = img.rows / b;
+  // One pass, a row of blocks at a time, over the unrounded luma (as
+  // rms_contrast: a dark frame's few grey levels would quantise the spread).
+  std::vector<double> sum(nx), sq(nx), ratios;
+  ratios.reserve(static_cast<size_t>(nx) * ny);
+  const double n = static_cast<double>(b) * b;
+  for (int by = 0; by < ny; ++by) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    std::fill(sq.begin(), sq.end(), 0.0);
+    for (int r = by * b; r < (by + 1) * b; ++r) {
+      const uchar* p = img.ptr<uchar>(r);
+      for (int bx = 0; bx < nx; ++bx) {
+        double s = 0, s2 = 0;
+        for (int c = bx * b; c < (bx + 1) * b; ++c) {
+          const double y = gray ? p[c] : 0.114 * p[3 * c] + 0.587 * p[3 * c + 1] + 0.299 * p[3 * c + 2];
+          s += y;
+          s2 += y * y;
+        }
+        sum[bx] += s;
+        sq[bx] += s2;
+      }
+    }
+    for (int bx = 0; bx < nx; ++bx) {
+      const double mean = sum[bx] / n;
+      if (mean < 1.0) continue;  // a black block has no contrast to read
+      ratios.push_back(std::sqrt(std::max(0.0, sq[bx] / n - mean * mean)) / mean);
+    }
+  }
+  if (ratios.empty()) return 0.0;
+  const auto mid = ratios.begin() + static_cast<std::ptrdiff_t>((ratios.size() - 1) / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
+}
+
 double noise_sigma(const cv::Mat& img) {
   if (img.empty()) throw std::invalid_argument("noise_sigma: image is empty");
   if (img.type() != CV_8UC1 && img.type() != CV_8UC3)

@@ -35,6 +35,19 @@ double average_brightness(const cv::Mat& bgr_or_gray);
 // (plugins/fusion/README.md, "When the plan is lighter than the label").
 double rms_contrast(const cv::Mat& bgr_or_gray);
 
+// Block contrast: the median, over the non-overlapping 32x32 blocks that tile
+// the frame from its top-left corner (pixels past the last whole block are
+// ignored), of each block's population standard deviation of the luma over
+// its mean (the luma as rms_contrast's); blocks whose mean is under one grey
+// level are skipped, and a frame with none left gives 0. Of two middle
+// values the lower is taken. A veil I = J t + B (1 - t) divides each block's
+// std by 1/t and lifts its mean, so it falls with the transmission; a
+// camera's black pedestal only lifts the mean. Unlike rms_contrast it does not
+// read the large-scale shape of a lamp's spot, so the fusion plugin can read it
+// on a dark frame (plugins/fusion/README.md). Throws for a frame under 32x32.
+inline constexpr int kBlockContrastSide = 32;
+double block_contrast(const cv::Mat& bgr_or_gray);
+
 // Noise sigma of the luma in grey levels: Immerkaer's fast noise variance
 // estimate (1996), sqrt(pi/2) / (6 (W-2) (H-2)) times the sum of |L * N| over
 // the interior, N = [1 -2 1; -2 4 -2; 1 -2 1] the difference of two

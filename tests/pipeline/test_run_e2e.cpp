@@ -690,16 +690,17 @@ fs::path loop_with_blackout(const std::string& name, int frames, int first, int 
   return seq;
 }
 
-// The map and relocalized columns of frames.csv (the two before collapse, before noise, its last), by row.
+// The map and relocalized columns of frames.csv (the two before collapse, which noise and block_contrast follow), by row.
 std::vector<std::pair<int, int>> map_columns(const fs::path& out_dir) {
   std::ifstream csv((out_dir / "frames.csv").string());
   std::string header, row;
   std::getline(csv, header);
-  EXPECT_EQ(header.substr(header.rfind(",error,")), ",error,map,relocalized,collapse,noise") << "appended after the old columns";
+  EXPECT_EQ(header.substr(header.rfind(",error,")), ",error,map,relocalized,collapse,noise,block_contrast")
+      << "appended after the old columns";
   std::vector<std::pair<int, int>> out;
   while (std::getline(csv, row)) {
-    const size_t noise = row.rfind(','), collapse = row.rfind(',', noise - 1), last = row.rfind(',', collapse - 1),
-                 before = row.rfind(',', last - 1);
+    const size_t block = row.rfind(','), noise = row.rfind(',', block - 1), collapse = row.rfind(',', noise - 1),
+                 last = row.rfind(',', collapse - 1), before = row.rfind(',', last - 1);
     out.emplace_back(std::stoi(row.substr(before + 1, last - before - 1)),
                      std::stoi(row.substr(last + 1, collapse - last - 1)));
   }

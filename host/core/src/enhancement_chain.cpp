@@ -252,6 +252,8 @@ FrameEnhancement EnhancementChain::process(const cv::Mat& frame, uint64_t index,
       a.mutable_metrics()->set_uism(aie::metrics::uism(bgr));
       a.mutable_metrics()->set_contrast(aie::metrics::rms_contrast(bgr));
       a.mutable_metrics()->set_noise(aie::metrics::noise_sigma(bgr));
+      if (bgr.rows >= aie::metrics::kBlockContrastSide && bgr.cols >= aie::metrics::kBlockContrastSide)
+        a.mutable_metrics()->set_block_contrast(aie::metrics::block_contrast(bgr));
       r.assess_ms = ms_since(t0);
 
       t0 = std::chrono::steady_clock::now();

@@ -61,12 +61,16 @@ std::string measurements_csv(const aie::host::FrameEnhancement& enh) {
   return o.str();
 }
 
-// frames.csv's last column, the luma's noise sigma (grey levels), empty
-// without a classifier: appended, so readers of the earlier columns keep working.
+// frames.csv's last columns, the luma's noise sigma (grey levels) and its
+// median 32x32 block contrast, empty without a classifier: appended, so
+// readers of the earlier columns keep working.
 std::string noise_csv(const aie::host::FrameEnhancement& enh) {
   std::ostringstream o;
   const auto& m = enh.assessment.metrics();
-  if (m.has_noise()) o << std::fixed << std::setprecision(4) << m.noise();
+  o << std::fixed << std::setprecision(4);
+  if (m.has_noise()) o << m.noise();
+  o << ',';
+  if (m.has_block_contrast()) o << m.block_contrast();
   return o.str();
 }
 
@@ -463,7 +467,7 @@ void evaluate_against_ground_truth(const aie::dataset::SequenceReader& seq,
 
 FramesCsv::FramesCsv(const std::string& path) : file_(path) {
   file_.append("index,timestamp,label,chain,enhance_ms,slam_ms,features,inliers,state,keyframe,brightness,uism,"
-               "contrast,confidence,error,map,relocalized,collapse,noise\n");
+               "contrast,confidence,error,map,relocalized,collapse,noise,block_contrast\n");
 }
 
 void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEnhancement& enh, double slam_ms,

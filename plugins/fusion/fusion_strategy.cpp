@@ -155,6 +155,14 @@ void plan_frame(const StrategyConfig& c, const aie::v1::FrameAssessment& a, aie:
       veto << "not turbid: contrast " << a.metrics().contrast() << " >= " << c.turbid_max_contrast << "; ";
     }
   }
+  // Where the turbidity check leaves a dark frame to its label, the block
+  // contrast reads the veil without the lamp's spot (off at 1).
+  if (turbid && dark && c.dark_turbid_max_block_contrast < 1.0 && a.metrics().has_block_contrast() &&
+      a.metrics().block_contrast() > c.dark_turbid_max_block_contrast) {
+    turbid = false;
+    veto << "not turbid: block contrast " << a.metrics().block_contrast() << " > "
+         << c.dark_turbid_max_block_contrast << "; ";
+  }
   // After the turbidity check, which reads a dark frame's contrast as the
   // lamp's and so must still see the frame as dark: a clean dark frame keeps
   // its dehazing and loses only the equalisation.

@@ -54,12 +54,18 @@ struct StrategyConfig {
   //    estimate, grey levels) reaches dark_min_noise: equalising pays on a
   //    noisy dark frame and is neutral to harmful on a clean one. It removes
   //    only the darkness treatment; a dark turbid frame is still dehazed.
-  // A measurement the host did not send vetoes nothing. 0 / 4 / 1 / 0 turn
-  // the checks off.
+  //  - a dark frame is dehazed only where its median 32x32 block contrast
+  //    (aie::metrics::block_contrast) is at most dark_turbid_max_block_contrast:
+  //    small blocks do not see the lamp's spot, and a veil lowers their
+  //    contrast where a camera's black pedestal barely does. It removes only
+  //    the turbidity treatment; the frame keeps its darkness treatment.
+  // A measurement the host did not send vetoes nothing. 0 / 4 / 1 / 0 / 1
+  // turn the checks off.
   double min_confidence = 0.5;
   double dark_max_brightness = 1.45;
   double turbid_max_contrast = 0.15;
   double dark_min_noise = 0.0;
+  double dark_turbid_max_block_contrast = 1.0;
 };
 
 // 0 at `lo`, 1 at `hi`, clamped.

@@ -45,6 +45,8 @@ class FusionPlugin : public aie::sdk::Fusion {
                      "RMS contrast at or over which a frame that is not dark is not dehazed, whatever its label (1: off)"),
         number_param("dark_min_noise", d.dark_min_noise, 0.0, 20.0,
                      "luma noise (Immerkaer, grey levels) under which a dark frame is not equalised; its dehazing stays (0: off)"),
+        number_param("dark_turbid_max_block_contrast", d.dark_turbid_max_block_contrast, 0.0, 1.0,
+                     "median 32x32 block contrast over which a dark frame is not dehazed, whatever its label; its darkness treatment stays (1: off)"),
         number_param("smoothing_time", kSmoothingTime, 0.0, 5.0,
                      "time constant of the brightness and UISM the parameters derive from (0: each frame's own)", "s"),
     };
@@ -77,6 +79,7 @@ class FusionPlugin : public aie::sdk::Fusion {
     cfg_.dark_max_brightness = p.number("dark_max_brightness");
     cfg_.turbid_max_contrast = p.number("turbid_max_contrast");
     cfg_.dark_min_noise = p.number("dark_min_noise");
+    cfg_.dark_turbid_max_block_contrast = p.number("dark_turbid_max_block_contrast");
     if (cfg_.brightness_bright <= cfg_.brightness_dark)
       throw aie::sdk::ParamError(aie::sdk::ParamError::Kind::Range, "fusion: brightness_bright must exceed brightness_dark", "brightness_bright");
     if (cfg_.uism_clear <= cfg_.uism_turbid)

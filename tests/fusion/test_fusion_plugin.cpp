@@ -286,6 +286,30 @@ TEST(FusionPlugin, ACleanDarkFrameIsNotEqualisedWhenAskedButStillDehazed) {
   EXPECT_EQ(plugins_of(f.plan(measured("lowlight", 0.5, 0.4))), "clahe_sub");
 }
 
+// In the dark the lamp's spot sets the RMS contrast, but small blocks do not
+// see it: with dark_turbid_max_block_contrast set, a dark frame labelled
+// lowlight_turbid whose block contrast is over it loses its dehazing, says
+// why, and keeps its equalisation; one under it is dehazed as before; a
+// turbid frame that is not dark is left to the RMS contrast check.
+TEST(FusionPlugin, ADarkFrameWithBlockContrastIsNotDehazedWhenAskedButStillEqualised) {
+  auto reg = builtins();
+  Fusion f(reg.get("fusion"), numbers({{"dark_turbid_max_block_contrast", 0.08}}));
+  auto with_blocks = [](aie::v1::FrameAssessment a, double block) {
+    a.mutable_metrics()->set_block_contrast(block);
+    return a;
+  };
+  auto clear = f.plan(with_blocks(measured("lowlight_turbid", 0.5, 0.4), 0.12));
+  EXPECT_EQ(plugins_of(clear), "clahe_sub");
+  EXPECT_NE(clear.reason().find("not turbid: block contrast 0.12 > 0.08"), std::string::npos) << clear.reason();
+  EXPECT_EQ(plugins_of(f.plan(with_blocks(measured("lowlight_turbid", 0.5, 0.4), 0.04))), "dcp_uti>clahe_sub");
+  EXPECT_EQ(plugins_of(f.plan(with_blocks(measured("turbid", 1.9, 0.08), 0.12))), "dcp_uti>clahe_sub");
+  // Off by default, and a host that sends no block contrast vetoes nothing.
+  Fusion by_default(reg.get("fusion"));
+  EXPECT_EQ(plugins_of(by_default.plan(with_blocks(measured("lowlight_turbid", 0.5, 0.4), 0.5))),
+            "dcp_uti>clahe_sub");
+  EXPECT_EQ(plugins_of(f.plan(measured("lowlight_turbid", 0.5, 0.4))), "dcp_uti>clahe_sub");
+}
+
 namespace {
 
 // A frame of a run at 20 fps.

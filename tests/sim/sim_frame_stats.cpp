@@ -1,6 +1,7 @@
 // Frame statistics for comparing the simulator's frames with other footage
 // (docs/experiments/2026-12-22-classifier-codec.md): brightness, contrast,
-// block contrast, dark channel, black level, noise, colour, blockiness,
+// block contrast (and with the noise taken out: block_signal), dark channel,
+// black level, noise, colour, blockiness,
 // as 10th / 50th / 90th percentiles over the frames, optionally after a
 // transformation (JPEG, a video codec round trip, black removed, a tint, a
 // lift, noise, blur) and writing the frames for `aie classify`. Measurement
@@ -8,6 +9,7 @@
 //
 //   sim_frame_stats --video seq/video.mp4 --labels seq/labels.txt --class lowlight --step 4
 //   sim_frame_stats --dir data/cls/lowlight --codec avc1 --write out/lowlight
+//   sim_frame_stats --dir data/cls/lowlight_turbid --per-frame lowlight_turbid.csv
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -31,10 +33,11 @@ namespace po = boost::program_options;
 
 namespace {
 
-constexpr int kStats = 14;
+constexpr int kStats = 15;
 const char* const kNames[kStats] = {"mean_luma",  "rms_contrast", "block_contrast", "dark_channel", "p1_luma",
                                     "p50_luma",   "noise",        "b_share",        "g_share",      "r_share",
-                                    "saturation", "blockiness",   "floor_slope",    "floor_spread"};
+                                    "saturation", "blockiness",   "floor_slope",    "floor_spread",
+                                    "block_signal"};
 
 double quantile(std::vector<float> v, double q) {
   if (v.empty()) return 0;
@@ -110,13 +113,25 @@ std::vector<double> measure(const cv::Mat& bgr) {
   const double norm = std::max(1.0, mean[0]);
   s[12] = (quantile(top, 0.5) - quantile(bottom, 0.5)) / norm;
   s[13] = (quantile(all, 0.9) - quantile(all, 0.1)) / norm;
+  // block_contrast with the sensor's noise taken out of each block's
+  // variance (the noise column's sigma): the scene's own block contrast,
+  // which a veil divides by 1/t, where the noise is added after the veil.
+  std::vector<float> signal;
+  for (int y = 0; y + 32 <= g.rows; y += 32)
+    for (int x = 0; x + 32 <= g.cols; x += 32) {
+      cv::Scalar bm, bs;
+      cv::meanStdDev(g(cv::Rect(x, y, 32, 32)), bm, bs);
+      if (bm[0] < 1.0) continue;
+      signal.push_back(static_cast<float>(std::sqrt(std::max(0.0, bs[0] * bs[0] - s[6] * s[6])) / bm[0]));
+    }
+  s[14] = quantile(signal, 0.5);
   return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string video, dir, labels, cls, codec, write_dir;
+  std::string video, dir, labels, cls, codec, write_dir, per_frame;
   int step = 1, jpeg = 0, lift = 0;
   double sub_black = -1, gain = 1, noise = 0, blur = 0;
   std::vector<double> tint;
@@ -134,7 +149,8 @@ int main(int argc, char** argv) {
       "noise", po::value(&noise)->default_value(0.0), "Gaussian noise sigma added, grey levels")(
       "jpeg", po::value(&jpeg)->default_value(0), "JPEG round trip at this quality (0: none)")(
       "codec", po::value(&codec), "video round trip with this FourCC through cv::VideoWriter (avc1, mp4v)")(
-      "write", po::value(&write_dir), "write the (transformed) frames as PNG here");
+      "write", po::value(&write_dir), "write the (transformed) frames as PNG here")(
+      "per-frame", po::value(&per_frame), "also write every frame's statistics to this CSV");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -247,9 +263,21 @@ int main(int argc, char** argv) {
     }
   }
   std::vector<std::vector<float>> per_stat(kStats);
-  for (const auto& f : frames) {
-    const auto s = measure(f);
+  std::ofstream rows;
+  if (!per_frame.empty()) {
+    rows.open(per_frame);
+    rows << "frame";
+    for (int k = 0; k < kStats; ++k) rows << ',' << kNames[k];
+    rows << '\n';
+  }
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const auto s = measure(frames[i]);
     for (int k = 0; k < kStats; ++k) per_stat[k].push_back(static_cast<float>(s[k]));
+    if (rows.is_open()) {
+      rows << i;
+      for (int k = 0; k < kStats; ++k) rows << ',' << s[k];
+      rows << '\n';
+    }
   }
   std::printf("%zu frames: p10 p50 p90\n", frames.size());
   for (int k = 0; k < kStats; ++k)

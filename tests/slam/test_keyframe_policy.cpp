@@ -57,8 +57,11 @@ TEST(KeyframePolicy, SynchronouslyAKeyframeComesOnceTheBusyFramesHavePassed) {
   EXPECT_EQ(policy.decide(losing_view(13, 10), uncovered).action, Action::Insert);
 }
 
-TEST(KeyframePolicy, ThreadedAnIdleLocalMappingTakesTheKeyframeAtOnce) {
-  const KeyframePolicy policy(Config{}, 20);
+// A live camera: an idle local mapping takes the keyframe at once.
+TEST(KeyframePolicy, ALiveCamerasIdleLocalMappingTakesTheKeyframeAtOnce) {
+  Config c;
+  c.wait_for_local_mapping = false;
+  const KeyframePolicy policy(c, 20);
   KeyframeFigures f = losing_view(11, 10);
   f.mapping_idle = true;
   EXPECT_EQ(policy.decide(f, uncovered).action, Action::Insert);
@@ -66,15 +69,24 @@ TEST(KeyframePolicy, ThreadedAnIdleLocalMappingTakesTheKeyframeAtOnce) {
   EXPECT_EQ(policy.decide(f, uncovered).action, Action::None);
 }
 
-// Recorded data (wait_for_local_mapping): tracking waits for a busy local
-// mapping once the busy frames have passed, and never cuts its BA short.
-TEST(KeyframePolicy, ABusyLocalMappingIsWaitedForOnRecordedData) {
+// Recorded data (wait_for_local_mapping, threaded): tracking has waited for
+// local mapping before the frame, so keyframes are paced by frames as in the
+// synchronous mode, whether local mapping reads idle or not: paced by an idle
+// local mapping, a fast machine made a keyframe of nearly every frame
+// (docs/design/0006-tracking-waits-for-local-mapping.md).
+TEST(KeyframePolicy, OnRecordedDataKeyframesArePacedByFramesNotByLocalMappingsSpeed) {
   const KeyframePolicy policy(Config{}, 20);
-  KeyframeDecision d = policy.decide(losing_view(12, 10), uncovered);
-  EXPECT_EQ(d.action, Action::None);
-  d = policy.decide(losing_view(13, 10), uncovered);
-  EXPECT_EQ(d.action, Action::InsertAfterMapping);
-  EXPECT_FALSE(d.interrupt_local_ba);
+  for (const bool idle : {true, false}) {
+    KeyframeFigures f = losing_view(11, 10);
+    f.mapping_idle = idle;
+    EXPECT_EQ(policy.decide(f, uncovered).action, Action::None) << "idle " << idle;
+    f.frame_id = 12;
+    EXPECT_EQ(policy.decide(f, uncovered).action, Action::None) << "idle " << idle;
+    f.frame_id = 13;
+    const KeyframeDecision d = policy.decide(f, uncovered);
+    EXPECT_EQ(d.action, Action::Insert) << "idle " << idle;
+    EXPECT_FALSE(d.interrupt_local_ba);
+  }
 }
 
 // A live camera (ORB-SLAM's monocular rule): nothing until a keyframe is

@@ -247,16 +247,36 @@ std::string summary(const LocalMappingBusyAtTheNextKeyframe::Result& r) {
          std::to_string(r.keyframes_on_busy) + ", waits " + std::to_string(r.mapping_waits);
 }
 
-// Recorded data: a keyframe wanted while local mapping is busy waits for it,
-// BA included, instead of being put off, so local BAs are never cut short.
-TEST(SystemEndToEnd, TrackingWaitsForABusyLocalMappingToInsertTheKeyframe) {
-  const auto r = LocalMappingBusyAtTheNextKeyframe(true).run(kBusyMappingFrames);
-  ASSERT_FALSE(r.gate_broken) << "tracking no longer records track_wait_for_map_lock: the test cannot hold local mapping";
-  ASSERT_EQ(r.stats.maps, 1) << summary(r);  // a lost track re-initialises, and the pair may cut a BA short
-  EXPECT_GT(r.keyframes_on_busy, 0) << summary(r);
-  EXPECT_GE(r.mapping_waits, r.keyframes_on_busy) << summary(r);
-  EXPECT_GT(r.stats.mapping_wait_s, 0.0) << summary(r);
-  EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r);
+// Recorded data: no frame is tracked before local mapping has finished the
+// keyframes before it, and keyframes are paced by frames, so the threaded run
+// makes the synchronous run's decisions and gives its trajectory, on a fast
+// machine as on a slow one (here: local mapping slowed by 0, then 30 ms a
+// keyframe). Paced by an idle local mapping instead, a fast machine made a
+// keyframe of nearly every frame (docs/design/0006).
+TEST(SystemEndToEnd, OnRecordedDataThreadedMappingGivesTheSynchronousTrajectory) {
+  Config synchronous;
+  synchronous.threaded = false;
+  synchronous.loop_closing = false;  // a thread of its own in both modes: the comparison is of local mapping
+  const RunResult sync = run(synchronous, kFrames);
+  ASSERT_GE(sync.stats.frames_tracked, static_cast<int>(0.9 * kFrames)) << summary(sync.stats);
+  for (const int slow_ms : {0, 30}) {
+    Config threaded = synchronous;
+    threaded.threaded = true;
+    if (slow_ms > 0)
+      threaded.before_keyframe_job = [slow_ms] { std::this_thread::sleep_for(std::chrono::milliseconds(slow_ms)); };
+    const RunResult r = run(threaded, kFrames);
+    EXPECT_EQ(r.stats.keyframes, sync.stats.keyframes) << "slowed " << slow_ms << " ms: " << summary(r.stats);
+    EXPECT_EQ(r.stats.local_ba_aborted, 0) << summary(r.stats);
+    ASSERT_EQ(r.trajectory.size(), sync.trajectory.size()) << "slowed " << slow_ms << " ms";
+    for (size_t i = 0; i < r.trajectory.size(); ++i) {
+      ASSERT_EQ(r.trajectory[i].timestamp, sync.trajectory[i].timestamp);
+      ASSERT_TRUE(r.trajectory[i].T_world_cam.matrix() == sync.trajectory[i].T_world_cam.matrix())
+          << "slowed " << slow_ms << " ms, frame " << i;
+    }
+    if (slow_ms > 0) {
+      EXPECT_GT(r.stats.mapping_wait_s, 0.0) << summary(r.stats);
+    }
+  }
 }
 
 // A live camera (wait_for_local_mapping off) never stalls: the keyframe

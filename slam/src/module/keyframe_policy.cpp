@@ -23,7 +23,11 @@ KeyframeDecision KeyframePolicy::decide(const KeyframeFigures& f,
                                         const std::function<PointCoverage(uint64_t)>& coverage) const {
   using Action = KeyframeDecision::Action;
   const uint64_t busy_frames = static_cast<uint64_t>(config_.busy_frames_after_keyframe);
-  const bool idle = config_.threaded ? f.mapping_idle : f.frame_id > f.last_keyframe_frame_id + busy_frames;
+  // Synchronously, and on recorded data (where tracking waits for local mapping
+  // before each frame), keyframes are paced by frames: the same decisions on any
+  // machine. Only a live camera's keyframes wait for an idle local mapping.
+  const bool paced_by_frames = !config_.threaded || config_.wait_for_local_mapping;
+  const bool idle = paced_by_frames ? f.frame_id > f.last_keyframe_frame_id + busy_frames : f.mapping_idle;
   const bool waited_max = f.frame_id >= f.last_keyframe_frame_id + max_frames_between_keyframes_;
   const bool few_tracked = f.inliers < config_.keyframe_tracked_ratio * f.reference_matches && f.inliers > 15;
   if (log::enabled(log::Level::trace))
@@ -42,16 +46,9 @@ KeyframeDecision KeyframePolicy::decide(const KeyframeFigures& f,
       covered_view_needs_no_keyframe(coverage(f.last_keyframe_id - window), f.inliers, f.reference_matches,
                                      config_.keyframe_covered_ratio))
     return decision;
-  // The synchronous local mapping's "busy" is a frame count: nothing to wait for.
   const bool can_insert = f.frame_id > f.last_keyframe_frame_id && idle;
-  if (!config_.threaded || idle) {
+  if (paced_by_frames || idle) {
     if (waited_max || can_insert) decision.action = Action::Insert;
-    return decision;
-  }
-  // Local mapping is busy. Recorded data: soon wait for it, without cutting its
-  // BA short (BAs cut short, one after another, let the scale drift).
-  if (config_.wait_for_local_mapping) {
-    if (f.frame_id > f.last_keyframe_frame_id + busy_frames) decision.action = Action::InsertAfterMapping;
     return decision;
   }
   // A live camera (ORB-SLAM's monocular rule): once a keyframe is overdue, cut

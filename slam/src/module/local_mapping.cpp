@@ -191,13 +191,16 @@ void LocalMapping::process(const Job& job) {
     ScopedStep step(times_, "lm_create_points");
     create_new_points(map, kf);
   }
-  const bool more_waiting = threaded_ && queued() > 0;
-  if (!more_waiting) {
+  // A live camera's local mapping catches up by leaving fusion and BA to the
+  // last keyframe queued; on recorded data tracking waits, so each keyframe
+  // gets the synchronous mode's whole job.
+  const auto more_waiting = [&] { return threaded_ && !config_.wait_for_local_mapping && queued() > 0; };
+  if (!more_waiting()) {
     ScopedStep step(times_, "lm_fuse");
     MapLock lock(map.mutex);
     if (!kf.bad) fuse_with_neighbours(map, kf);
   }
-  if (!(threaded_ && queued() > 0)) {
+  if (!more_waiting()) {
     {
       ScopedStep step(times_, "lm_local_ba");
       local_bundle_adjustment(map, kf);

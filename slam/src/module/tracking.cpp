@@ -81,6 +81,14 @@ TrackResult Tracking::track(Frame frame) {
     result.features = static_cast<int>(frame.size());
   } else {
     std::shared_ptr<Map> map = atlas_.active_map();
+    if (config_.threaded && config_.wait_for_local_mapping && !local_mapping_.idle()) {
+      // Recorded data: no frame is tracked on a map whose last keyframe local
+      // mapping has not finished (docs/design/0006), so a frame meets the map
+      // the synchronous mode would give it and the result does not depend on
+      // the machine's speed; decoding, enhancing and extracting still overlap.
+      ScopedStep step(times_, kWaitForMappingStep);
+      local_mapping_.wait_until_idle();
+    }
     std::optional<ScopedStep> waiting_for_lock(std::in_place, times_, "track_wait_for_map_lock");
     MapLock lock(map->mutex);
     waiting_for_lock.reset();
@@ -116,12 +124,6 @@ TrackResult Tracking::track(Frame frame) {
                                                static_cast<size_t>(keyframe_policy_.max_frames_between_keyframes())))
         decision = decide_keyframe(frame, inliers);
       if (decision.interrupt_local_ba) local_mapping_.interrupt_ba();
-      if (decision.action == KeyframeDecision::Action::InsertAfterMapping) {
-        ScopedStep step(times_, kWaitForMappingStep);
-        lock.unlock();
-        local_mapping_.wait_until_idle();
-        lock.lock();
-      }
       if (decision.action != KeyframeDecision::Action::None) {
         create_keyframe(frame);
         result.new_keyframe = true;

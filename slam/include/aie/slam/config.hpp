@@ -42,9 +42,9 @@ struct Config {
   // reference keyframe's points (seen by 3 keyframes or more). ORB-SLAM uses
   // 0.9; denser keyframes drift less (docs/experiments/2026-12-slam-core-part-1.md).
   double keyframe_tracked_ratio = 0.95;
-  // Local mapping counts as busy for this many frames after each keyframe: the
-  // synchronous mode (nothing busy to pace keyframes) then counts it idle; the
-  // threaded mode with wait_for_local_mapping waits for it from then on.
+  // Local mapping counts as busy for this many frames after each keyframe:
+  // keyframes are at least this many frames + 1 apart in the synchronous mode
+  // and on recorded data (wait_for_local_mapping), whatever the machine's speed.
   int busy_frames_after_keyframe = 2;
   // No keyframe while more than this share of the frame's tracked points are
   // seen by 3 keyframes or more at the same or a finer scale, one of them
@@ -55,9 +55,11 @@ struct Config {
   // many are waiting (0: never, ORB-SLAM's monocular rule; tracking then just
   // cuts the running local BA short and inserts on a later frame).
   int busy_keyframe_queue = 0;
-  // A keyframe wanted while local mapping is busy, busy_frames_after_keyframe
-  // frames after the last one, waits for it to finish, because recorded data
-  // outruns local mapping and the map then loses its scale or the track
+  // Recorded data: each frame is tracked only once local mapping has finished
+  // the keyframes before it, and keyframes are paced by frames as in the
+  // synchronous mode, because recorded data outruns local mapping, and a frame
+  // tracked on a map still being refined, or keyframes paced by local mapping's
+  // speed, cost accuracy that depends on the machine
   // (docs/design/0006-tracking-waits-for-local-mapping.md). false: ORB-SLAM's
   // rules for a live camera that must never stall.
   bool wait_for_local_mapping = true;

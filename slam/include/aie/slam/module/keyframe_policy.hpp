@@ -26,12 +26,12 @@ struct KeyframeFigures {
   int reference_matches = 0;  // the reference keyframe's points seen by reference_min_observations() keyframes
   uint64_t last_keyframe_frame_id = 0;  // the frame the last keyframe was made from
   uint64_t last_keyframe_id = 0;
-  bool mapping_idle = false;  // threaded local mapping has nothing queued or running (unused synchronously)
+  bool mapping_idle = false;  // threaded local mapping has nothing queued or running (read for a live camera only)
   size_t mapping_queued = 0;  // keyframes waiting in local mapping
 };
 
 struct KeyframeDecision {
-  enum class Action { None, Insert, InsertAfterMapping };
+  enum class Action { None, Insert };
   Action action = Action::None;
   // Cut the running local BA short (live camera, a keyframe overdue); may come with Action::None.
   bool interrupt_local_ba = false;

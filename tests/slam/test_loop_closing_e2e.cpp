@@ -101,11 +101,11 @@ TEST(LoopClosingEndToEnd, ALoopClosesWhileTrackingGoesOn) {
   EXPECT_EQ(r.stats.frames_lost, 0);
   EXPECT_EQ(r.stats.maps, 1);
   EXPECT_EQ(r.matched, static_cast<int>(truth.size()));
-  // Below what the lap's drift leaves without loop closing (0.04,
-  // deterministic). Threaded runs spread with when the loop lands against
-  // tracking (4.5-34 mm over 26 runs), so this is no accuracy figure: the
-  // deterministic test above holds that.
-  EXPECT_LT(r.ate, 0.04);
+  // Local mapping makes the synchronous run's decisions on recorded data
+  // (design note 0006), so only when the loop thread lands varies: the ATE
+  // stays near the deterministic run's 6 mm, within twice it. (When keyframes
+  // were paced by local mapping's speed, threaded runs spread over 4.5-34 mm.)
+  EXPECT_LT(r.ate, 0.012);
   // A global BA after the loop updated the map while tracking went on: the
   // frames it took meanwhile were posed (none lost, above).
   int applied_with_frames = 0;

@@ -194,6 +194,19 @@ double uiconm_unchecked(const cv::Mat& bgr, const UiqmOptions& o) {
   return -1.0 / (static_cast<double>(k1) * k2) * sum;
 }
 
+// The checks of the luma statistics, which read a BGR or a gray frame.
+void require_bgr8_or_gray8(const cv::Mat& img, const char* fn) {
+  if (img.empty()) throw std::invalid_argument(std::string(fn) + ": image is empty");
+  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
+    throw std::invalid_argument(std::string(fn) + ": wants an 8-bit BGR or gray image, got " + describe_type(img));
+}
+
+// The unrounded luma of pixel c of a row (BT.601 weights): a dark frame's few
+// grey levels would quantise a spread measured on rounded values.
+inline double luma_at(const uchar* row, int c, bool gray) {
+  return gray ? row[c] : 0.114 * row[3 * c] + 0.587 * row[3 * c + 1] + 0.299 * row[3 * c + 2];
+}
+
 }  // namespace
 
 double average_brightness(const cv::Mat& img) {
@@ -207,18 +220,15 @@ double average_brightness(const cv::Mat& img) {
 }
 
 double rms_contrast(const cv::Mat& img) {
-  if (img.empty()) throw std::invalid_argument("rms_contrast: image is empty");
-  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
-    throw std::invalid_argument("rms_contrast: wants an 8-bit BGR or gray image, got " + describe_type(img));
-  // One pass over the unrounded luma (a dark frame's few grey levels would
-  // quantise the spread), no frame-sized buffer.
+  require_bgr8_or_gray8(img, "rms_contrast");
+  // One pass over the unrounded luma, no frame-sized buffer.
   const bool gray = img.type() == CV_8UC1;
   double sum = 0, sum_sq = 0;
   for (int r = 0; r < img.rows; ++r) {
     const uchar* p = img.ptr<uchar>(r);
     double row_sum = 0, row_sq = 0;
     for (int c = 0; c < img.cols; ++c) {
-      const double y = gray ? p[c] : 0.114 * p[3 * c] + 0.587 * p[3 * c + 1] + 0.299 * p[3 * c + 2];
+      const double y = luma_at(p, c, gray);
       row_sum += y;
       row_sq += y * y;
     }
@@ -232,17 +242,14 @@ double rms_contrast(const cv::Mat& img) {
 }
 
 double block_contrast(const cv::Mat& img) {
-  if (img.empty()) throw std::invalid_argument("block_contrast: image is empty");
-  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
-    throw std::invalid_argument("block_contrast: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  require_bgr8_or_gray8(img, "block_contrast");
   constexpr int b = kBlockContrastSide;
   if (img.rows < b || img.cols < b)
     throw std::invalid_argument("block_contrast: image is " + std::to_string(img.cols) + "x" +
                                 std::to_string(img.rows) + ", needs at least 32x32");
   const bool gray = img.type() == CV_8UC1;
   const int nx = img.cols / b, ny = img.rows / b;
-  // One pass, a row of blocks at a time, over the unrounded luma (as
-  // rms_contrast: a dark frame's few grey levels would quantise the spread).
+  // One pass, a row of blocks at a time, over the unrounded luma.
   std::vector<double> sum(nx), sq(nx), ratios;
   ratios.reserve(static_cast<size_t>(nx) * ny);
   const double n = static_cast<double>(b) * b;
@@ -254,7 +261,7 @@ double block_contrast(const cv::Mat& img) {
       for (int bx = 0; bx < nx; ++bx) {
         double s = 0, s2 = 0;
         for (int c = bx * b; c < (bx + 1) * b; ++c) {
-          const double y = gray ? p[c] : 0.114 * p[3 * c] + 0.587 * p[3 * c + 1] + 0.299 * p[3 * c + 2];
+          const double y = luma_at(p, c, gray);
           s += y;
           s2 += y * y;
         }
@@ -275,9 +282,7 @@ double block_contrast(const cv::Mat& img) {
 }
 
 double noise_sigma(const cv::Mat& img) {
-  if (img.empty()) throw std::invalid_argument("noise_sigma: image is empty");
-  if (img.type() != CV_8UC1 && img.type() != CV_8UC3)
-    throw std::invalid_argument("noise_sigma: wants an 8-bit BGR or gray image, got " + describe_type(img));
+  require_bgr8_or_gray8(img, "noise_sigma");
   if (img.rows < 3 || img.cols < 3) throw std::invalid_argument("noise_sigma: image smaller than 3x3");
   thread_local cv::Mat grey_buf;
   const cv::Mat* g = &img;

@@ -64,7 +64,7 @@ std::string measurements_csv(const aie::host::FrameEnhancement& enh) {
 // frames.csv's last columns, the luma's noise sigma (grey levels) and its
 // median 32x32 block contrast, empty without a classifier: appended, so
 // readers of the earlier columns keep working.
-std::string noise_csv(const aie::host::FrameEnhancement& enh) {
+std::string appended_measurements_csv(const aie::host::FrameEnhancement& enh) {
   std::ostringstream o;
   const auto& m = enh.assessment.metrics();
   o << std::fixed << std::setprecision(4);
@@ -478,7 +478,7 @@ void FramesCsv::write(const aie::dataset::Frame& frame, const aie::host::FrameEn
         << tr.features << ',' << tr.inliers << ',' << aie::slam::to_string(tr.state) << ','
         << (tr.new_keyframe ? 1 : 0) << ',' << measurements_csv(enh) << ',' << csv_field(enh.error) << ','
       << (tr.has_pose ? tr.map_id : -1) << ',' << (tr.relocalized ? 1 : 0) << ','
-      << (tr.map_collapsed ? 1 : 0) << ',' << noise_csv(enh) << '\n';
+      << (tr.map_collapsed ? 1 : 0) << ',' << appended_measurements_csv(enh) << '\n';
   file_.append(row.str());
 }
 

@@ -16,6 +16,18 @@
 
 namespace {
 
+// Five daylit reference photographs (EUVP's ground truth) that the veil and
+// noise tests degrade; a test skips where the shared data is absent.
+const std::string kDegradedDir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+constexpr const char* kDegradedImages[] = {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"};
+
+// Scattered light over a [0, 1] float BGR image: I = J t + B (1 - t).
+cv::Mat veiled(const cv::Mat& f, double t, const cv::Scalar& water) {
+  cv::Mat out;
+  cv::Mat(f * t + water * (1 - t)).convertTo(out, CV_8UC3, 255);
+  return out;
+}
+
 struct Reference {
   std::string file;
   double uicm, uism, uiconm, uiqm, uciqe;
@@ -88,9 +100,9 @@ TEST(MetricsReference, MatchesFunieUiqmAndJouUciqeWithinOnePercent) {
 // photographs, scattered light I = J t + B (1 - t) lowers the contrast as the
 // transmission t falls, and darkening alone (the light level) does not.
 TEST(RmsContrast, FallsWithTheVeilAndNotWithTheLightOnRealImages) {
-  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  const std::string& dir = kDegradedDir;
   int measured = 0;
-  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+  for (const char* name : kDegradedImages) {
     const cv::Mat img = cv::imread(dir + name, cv::IMREAD_COLOR);
     if (img.empty()) continue;
     ++measured;
@@ -99,9 +111,7 @@ TEST(RmsContrast, FallsWithTheVeilAndNotWithTheLightOnRealImages) {
     double last = aie::metrics::rms_contrast(img);
     EXPECT_GT(last, 0.1) << name;
     for (double t : {0.7, 0.45, 0.25}) {
-      cv::Mat veiled;
-      cv::Mat(f * t + cv::Scalar(0.55, 0.6, 0.3) * (1 - t)).convertTo(veiled, CV_8UC3, 255);
-      const double c = aie::metrics::rms_contrast(veiled);
+      const double c = aie::metrics::rms_contrast(veiled(f, t, cv::Scalar(0.55, 0.6, 0.3)));
       EXPECT_LT(c, last) << name << " t " << t;
       last = c;
     }
@@ -123,9 +133,9 @@ TEST(RmsContrast, FallsWithTheVeilAndNotWithTheLightOnRealImages) {
 // added sigma over what the scene's texture gives (added in variance, as
 // independent noise adds), within 10 %.
 TEST(NoiseSigma, FindsTheNoiseAddedToRealImages) {
-  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  const std::string& dir = kDegradedDir;
   int measured = 0;
-  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+  for (const char* name : kDegradedImages) {
     cv::Mat grey = cv::imread(dir + name, cv::IMREAD_GRAYSCALE);
     if (grey.empty()) continue;
     ++measured;
@@ -154,9 +164,9 @@ TEST(NoiseSigma, FindsTheNoiseAddedToRealImages) {
 // and a uniform pedestal that lifts the mean as much as the veil does lowers
 // it less: the veil also divides each block's std by 1/t, the pedestal keeps it.
 TEST(BlockContrast, FallsWithTheVeilMoreThanWithAPedestalOnRealImages) {
-  const std::string dir = std::string(AIE_SHARED_DATA_DIR) + "/underwater/EUVP_test/GTr_A/";
+  const std::string& dir = kDegradedDir;
   int measured = 0;
-  for (const char* name : {"1.jpg", "10.jpg", "11.jpg", "12.jpg", "13.jpg"}) {
+  for (const char* name : kDegradedImages) {
     const cv::Mat img = cv::imread(dir + name, cv::IMREAD_COLOR);
     if (img.empty()) continue;
     ++measured;
@@ -167,13 +177,12 @@ TEST(BlockContrast, FallsWithTheVeilMoreThanWithAPedestalOnRealImages) {
     double last = aie::metrics::block_contrast(dark);
     EXPECT_GT(last, 0.05) << name;
     for (double t : {0.7, 0.45, 0.25}) {
-      cv::Mat veiled;
-      cv::Mat(f * t + cv::Scalar(0.35, 0.4, 0.2) * (1 - t)).convertTo(veiled, CV_8UC3, 255);
-      const double veil = aie::metrics::block_contrast(veiled);
+      const cv::Mat v = veiled(f, t, cv::Scalar(0.35, 0.4, 0.2));
+      const double veil = aie::metrics::block_contrast(v);
       EXPECT_LT(veil, last) << name << " t " << t;
       last = veil;
       // The pedestal: the same mean lift on every pixel.
-      const double lift = cv::mean(luma_of(veiled))[0] - mean_dark;
+      const double lift = cv::mean(luma_of(v))[0] - mean_dark;
       cv::Mat lifted;
       dark.convertTo(lifted, CV_8UC3, 1.0, lift);
       const double pedestal = aie::metrics::block_contrast(lifted);

@@ -266,6 +266,10 @@ int main(int argc, char** argv) {
   std::ofstream rows;
   if (!per_frame.empty()) {
     rows.open(per_frame);
+    if (!rows) {
+      std::fprintf(stderr, "sim_frame_stats: cannot write %s\n", per_frame.c_str());
+      return 1;
+    }
     rows << "frame";
     for (int k = 0; k < kStats; ++k) rows << ',' << kNames[k];
     rows << '\n';
@@ -277,6 +281,13 @@ int main(int argc, char** argv) {
       rows << i;
       for (int k = 0; k < kStats; ++k) rows << ',' << s[k];
       rows << '\n';
+    }
+  }
+  if (rows.is_open()) {
+    rows.close();
+    if (!rows) {
+      std::fprintf(stderr, "sim_frame_stats: writing %s failed\n", per_frame.c_str());
+      return 1;
     }
   }
   std::printf("%zu frames: p10 p50 p90\n", frames.size());

@@ -125,8 +125,8 @@ TEST(SystemEndToEnd, ThreadedLocalMappingTracksToo) {
   EXPECT_LT(ate, 0.01 * path_length(sequence().truth)) << summary(r.stats);
 }
 
-// Local mapping held busy at a known frame: it takes each keyframe that
-// tracking inserted at frame f only once tracking is at frame f +
+// A live camera's local mapping held busy at a known frame: it takes each
+// keyframe that tracking inserted at frame f only once tracking is at frame f +
 // busy_frames_after_keyframe + 1 (the first at which another keyframe may be
 // inserted) and holds the map for it. Local mapping needs the map to finish,
 // so that frame's keyframe decision sees it busy, on a fast machine as under
@@ -141,9 +141,9 @@ class LocalMappingBusyAtTheNextKeyframe {
     bool gate_broken = false;   // the step that marks tracking holding the map is gone
   };
 
-  explicit LocalMappingBusyAtTheNextKeyframe(bool wait_for_local_mapping) {
+  LocalMappingBusyAtTheNextKeyframe() {
     config_.threaded = true;
-    config_.wait_for_local_mapping = wait_for_local_mapping;
+    config_.wait_for_local_mapping = false;  // recorded data never tracks on a busy local mapping
     config_.before_keyframe_job = [this] { hold_next_job(); };
   }
 
@@ -282,7 +282,7 @@ TEST(SystemEndToEnd, OnRecordedDataThreadedMappingGivesTheSynchronousTrajectory)
 // A live camera (wait_for_local_mapping off) never stalls: the keyframe
 // wanted while local mapping is busy is put off to a later frame.
 TEST(SystemEndToEnd, ALiveCameraPutsOffTheKeyframeWhileLocalMappingIsBusy) {
-  const auto r = LocalMappingBusyAtTheNextKeyframe(false).run(kBusyMappingFrames);
+  const auto r = LocalMappingBusyAtTheNextKeyframe().run(kBusyMappingFrames);
   ASSERT_FALSE(r.gate_broken) << "tracking no longer records track_wait_for_map_lock: the test cannot hold local mapping";
   EXPECT_EQ(r.keyframes_on_busy, 0) << summary(r);
   EXPECT_EQ(r.mapping_waits, 0) << summary(r);

@@ -30,7 +30,6 @@ inline void write(const std::string& path, const std::string& bytes) {
 }
 
 // Everything but the bags of words, which a file does not hold.
-// Everything but the bags of words, which a file does not hold.
 inline void expect_same_graph(const AtlasSnapshot& a, const AtlasSnapshot& b) {
   EXPECT_EQ(a.active_map_id, b.active_map_id);
   EXPECT_EQ(a.next_keyframe_id, b.next_keyframe_id);
@@ -75,6 +74,11 @@ inline void expect_same_graph(const AtlasSnapshot& a, const AtlasSnapshot& b) {
       EXPECT_EQ(p.reference_keyframe_id, q.reference_keyframe_id);
       EXPECT_EQ(p.first_keyframe_id, q.first_keyframe_id);
       EXPECT_EQ(cv::norm(p.descriptor, q.descriptor, cv::NORM_HAMMING), 0);
+      EXPECT_EQ(p.visible, q.visible) << "point " << p.id;
+      EXPECT_EQ(p.found, q.found) << "point " << p.id;
+      // The keyframe decision's coverage counts these: a loaded map without
+      // them makes other keyframes on a revisit than the run that saved it.
+      EXPECT_EQ(p.old_views_without_twin, q.old_views_without_twin) << "point " << p.id;
       EXPECT_EQ(p.observations, q.observations) << "point " << p.id;
     }
   }

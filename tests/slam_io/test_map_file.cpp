@@ -80,6 +80,11 @@ TEST(MapFile, FilesThatAreNotThisRunsMapAreRefusedNamingTheFileAndWhy) {
   write(dir.file("dangling.aiemap"), io::encode_atlas(dangling));
   expect_refused(slam, dir.file("dangling.aiemap"), "corrupt: map 0: keyframe");
 
+  AtlasSnapshot negative = atlas;
+  negative.maps[0].points[1].old_views_without_twin = -3;
+  write(dir.file("negative.aiemap"), io::encode_atlas(negative));
+  expect_refused(slam, dir.file("negative.aiemap"), "corrupt: map 0: point 1: old_views_without_twin is negative (-3)");
+
   AtlasSnapshot vocabulary = atlas;
   vocabulary.vocabulary_hash ^= 1;
   write(dir.file("vocabulary.aiemap"), io::encode_atlas(vocabulary));
@@ -119,9 +124,34 @@ TEST(MapFile, SaveWritesThroughATemporaryAndRefusesAPathItCannotWrite) {
   }
 }
 
+// A point's count of older keyframes that view it without a twin comes back
+// from the file and through adoption, so that a loaded map's revisit makes
+// the keyframe decisions the saving run would have made.
+TEST(MapFile, APointsOldViewsWithoutATwinComeBack) {
+  AtlasSnapshot atlas = small_atlas();
+  atlas.maps[0].points[1].old_views_without_twin = 2;
+  atlas.maps[0].points[2].old_views_without_twin = 5;
+  TempDir dir;
+  const std::string path = dir.file("revisit.aiemap");
+  write(path, io::encode_atlas(atlas));
+  const AtlasSnapshot read = io::read_atlas(path);
+  ASSERT_EQ(read.maps.size(), 1u);
+  ASSERT_EQ(read.maps[0].points.size(), 3u);
+  EXPECT_EQ(read.maps[0].points[0].old_views_without_twin, 0);
+  EXPECT_EQ(read.maps[0].points[1].old_views_without_twin, 2);
+  EXPECT_EQ(read.maps[0].points[2].old_views_without_twin, 5);
+  test::expect_same_graph(atlas, read);
+
+  System slam(aie::camera::paper_camera(false), config());
+  io::load_atlas(slam, path);
+  test::expect_same_graph(atlas, slam.export_atlas());
+}
+
 // The seed is what encode_atlas makes of two_keyframes(): it follows the
 // format (AIE_WRITE_MAP_FIXTURE=1 rewrites it after a change of format),
 // decodes to the same atlas, and is refused by a run for its vocabulary.
+// Its points have no old views without a twin, so it is also the bytes a
+// writer made before the map file held them: such a file loads with 0.
 TEST(MapFile, TheFuzzSeedIsTheEncodingOfASmallAtlas) {
   const std::string path = std::string(AIE_SOURCE_DIR) + "/tests/fixtures/maps/two_keyframes.aiemap";
   const std::string bytes = io::encode_atlas(test::two_keyframes());

@@ -132,6 +132,7 @@ void to_proto(const MapPointSnapshot& p, v1::MapPoint& out) {
   out.set_descriptor_bytes(mat_bytes(p.descriptor));
   out.set_visible(p.visible);
   out.set_found(p.found);
+  out.set_old_views_without_twin(p.old_views_without_twin);
   for (const auto& [kid, index] : p.observations) {
     out.add_observation_keyframes(kid);
     out.add_observation_keypoints(static_cast<uint32_t>(index));
@@ -154,6 +155,7 @@ std::string from_proto(const v1::MapPoint& in, MapPointSnapshot& p) {
   p.descriptor = bytes_mat(in.descriptor_bytes(), 1);
   p.visible = in.visible();
   p.found = in.found();
+  p.old_views_without_twin = in.old_views_without_twin();  // validate() refuses a negative count
   for (int i = 0; i < in.observation_keyframes_size(); ++i) {
     if (in.observation_keypoints(i) > static_cast<uint32_t>(INT32_MAX)) return where + "an observation index out of range";
     if (!p.observations.emplace(in.observation_keyframes(i), static_cast<int>(in.observation_keypoints(i))).second)

@@ -82,6 +82,8 @@ std::string validate_map(const MapSnapshot& m, const AtlasSnapshot& a, std::set<
     if (p.descriptor.rows != 1 || p.descriptor.cols != 32 || p.descriptor.type() != CV_8U)
       return pw + "descriptor is not 32 bytes";
     if (p.observations.empty()) return pw + "no observation";
+    if (p.old_views_without_twin < 0)
+      return pw + "old_views_without_twin is negative (" + std::to_string(p.old_views_without_twin) + ")";
     if (!kfs.count(p.reference_keyframe_id)) return pw + "its reference keyframe is not in the map";
     for (const auto& [kid, index] : p.observations) {
       auto k = kfs.find(kid);
@@ -210,6 +212,7 @@ AtlasSnapshot snapshot_atlas(const Atlas& atlas) {
       p.descriptor = mp->descriptor.clone();
       p.visible = mp->visible;
       p.found = mp->found;
+      p.old_views_without_twin = mp->old_views_without_twin;
       for (const auto& [kid, obs] : mp->observations)
         if (!obs.first->bad) p.observations[kid] = obs.second;
       m.points.push_back(std::move(p));
@@ -261,6 +264,7 @@ int restore_atlas(const AtlasSnapshot& a, Atlas& atlas, const std::shared_ptr<co
       mp->descriptor = p.descriptor.clone();
       mp->visible = p.visible;
       mp->found = p.found;
+      mp->old_views_without_twin = p.old_views_without_twin;
       for (const auto& [kid, index] : p.observations) mp->add_observation(kfs.at(kid).get(), index);
       map->add_point(mp);
       points[p.id] = mp;

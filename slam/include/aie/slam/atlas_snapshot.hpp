@@ -43,6 +43,9 @@ struct MapPointSnapshot {
   double min_distance = 0, max_distance = 0;
   cv::Mat descriptor;  // 1 x 32 CV_8U
   int visible = 1, found = 1;
+  // MapPoint::old_views_without_twin: older keyframes that view the point
+  // without holding it, which the keyframe decision counts as covering it.
+  int old_views_without_twin = 0;
   std::map<uint64_t, int> observations;  // keyframe id -> keypoint index
 };
 

@@ -85,6 +85,11 @@ TEST(MapFile, FilesThatAreNotThisRunsMapAreRefusedNamingTheFileAndWhy) {
   write(dir.file("negative.aiemap"), io::encode_atlas(negative));
   expect_refused(slam, dir.file("negative.aiemap"), "corrupt: map 0: point 1: old_views_without_twin is negative (-3)");
 
+  AtlasSnapshot unseen = atlas;
+  unseen.maps[0].points[1].visible = 0;  // would make culling's found ratio a division by zero
+  write(dir.file("unseen.aiemap"), io::encode_atlas(unseen));
+  expect_refused(slam, dir.file("unseen.aiemap"), "corrupt: map 0: point 1: its visible / found counts (0 / ");
+
   AtlasSnapshot vocabulary = atlas;
   vocabulary.vocabulary_hash ^= 1;
   write(dir.file("vocabulary.aiemap"), io::encode_atlas(vocabulary));

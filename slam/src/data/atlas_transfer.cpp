@@ -82,6 +82,10 @@ std::string validate_map(const MapSnapshot& m, const AtlasSnapshot& a, std::set<
     if (p.descriptor.rows != 1 || p.descriptor.cols != 32 || p.descriptor.type() != CV_8U)
       return pw + "descriptor is not 32 bytes";
     if (p.observations.empty()) return pw + "no observation";
+    // Culling divides found by visible: a point was seen once when it was made.
+    if (p.visible < 1 || p.found < 0)
+      return pw + "its visible / found counts (" + std::to_string(p.visible) + " / " + std::to_string(p.found) +
+             ") are not those of a point seen at least once";
     if (p.old_views_without_twin < 0)
       return pw + "old_views_without_twin is negative (" + std::to_string(p.old_views_without_twin) + ")";
     if (!kfs.count(p.reference_keyframe_id)) return pw + "its reference keyframe is not in the map";

@@ -49,3 +49,8 @@ if(TARGET aie_sim AND TARGET aie_slam AND TARGET aie_clahe_sub_algo)
     COMMAND bench_place_second_lap --simulate ${CMAKE_CURRENT_BINARY_DIR}/place_second_lap_smoke_180_1.5 --frames 180 --speed 1.5)
   set_tests_properties(bench_place_second_lap PROPERTIES LABELS bench)
 endif()
+
+# reverse_sequence: a benchmark sequence played backwards as a TUM folder
+# (another trajectory over the same renders); a measuring tool, not a test.
+add_executable(reverse_sequence reverse_sequence.cpp)
+target_link_libraries(reverse_sequence PRIVATE Boost::program_options opencv_core opencv_imgcodecs opencv_videoio)

@@ -54,3 +54,6 @@ endif()
 # (another trajectory over the same renders); a measuring tool, not a test.
 add_executable(reverse_sequence reverse_sequence.cpp)
 target_link_libraries(reverse_sequence PRIVATE Boost::program_options opencv_core opencv_imgcodecs opencv_videoio)
+aie_add_test(test_reverse_sequence SOURCES test_reverse_sequence.cpp LIBS opencv_core opencv_imgcodecs)
+target_compile_definitions(test_reverse_sequence PRIVATE REVERSE_SEQUENCE_EXE="$<TARGET_FILE:reverse_sequence>")
+add_dependencies(test_reverse_sequence reverse_sequence)

@@ -2,6 +2,7 @@
 // n-1-k of the input (the same pixels), the ground truth is reversed with it
 // on the output's clock, and an existing output folder is refused.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>

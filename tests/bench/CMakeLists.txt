@@ -52,8 +52,11 @@ endif()
 
 # reverse_sequence: a benchmark sequence played backwards as a TUM folder
 # (another trajectory over the same renders); a measuring tool, not a test.
-add_executable(reverse_sequence reverse_sequence.cpp)
-target_link_libraries(reverse_sequence PRIVATE Boost::program_options opencv_core opencv_imgcodecs opencv_videoio)
-aie_add_test(test_reverse_sequence SOURCES test_reverse_sequence.cpp LIBS opencv_core opencv_imgcodecs)
-target_compile_definitions(test_reverse_sequence PRIVATE REVERSE_SEQUENCE_EXE="$<TARGET_FILE:reverse_sequence>")
-add_dependencies(test_reverse_sequence reverse_sequence)
+if(TARGET aie_benchmark)
+  add_executable(reverse_sequence reverse_sequence.cpp)
+  target_link_libraries(reverse_sequence PRIVATE aie_benchmark aie_dataset aie_eval Boost::program_options
+    opencv_imgcodecs)
+  aie_add_test(test_reverse_sequence SOURCES test_reverse_sequence.cpp LIBS aie_eval opencv_core opencv_imgcodecs)
+  target_compile_definitions(test_reverse_sequence PRIVATE REVERSE_SEQUENCE_EXE="$<TARGET_FILE:reverse_sequence>")
+  add_dependencies(test_reverse_sequence reverse_sequence)
+endif()

@@ -75,6 +75,7 @@ int run_simulate(int argc, char** argv) {
       "write N single frames per class into normal/ lowlight/ turbid/ lowlight_turbid/")(
       "wide-variation", "classifier set: vary light, lamp and camera per frame (sets that carry over)")(
       "camera-path", "with --wide-variation or --photos: also the camera's white balance and black pedestal")(
+      "no-flat-pedestal", "with --camera-path: no flat black pedestal, only the sensor offset a dim frame's gain raises")(
       "photos", po::value<std::vector<std::string>>(&photo_dirs)->multitoken(),
       "real photographs (files or folders) seen through the water model, K frames per class each")(
       "per-photo", po::value<int>(&per_photo)->default_value(0), "frames per class per photograph")(
@@ -111,6 +112,11 @@ int run_simulate(int argc, char** argv) {
   }
   o.wide_variation = vm.count("wide-variation") > 0;
   o.camera_path = vm.count("camera-path") > 0;
+  o.flat_pedestal = vm.count("no-flat-pedestal") == 0;
+  if (!o.flat_pedestal && !o.camera_path) {
+    std::cerr << "aie simulate: --no-flat-pedestal changes --camera-path; give both\n";
+    return 2;
+  }
   o.seed = seed;
   o.distortion = vm.count("distortion") > 0;
   o.write_depth = vm.count("depth") > 0;

@@ -630,6 +630,29 @@ TEST(SimCapture, TheCameraPathDrawKeepsTheOtherFactors) {
   EXPECT_LT(offset, 145);
 }
 
+// Without the flat pedestal a draw is the same draw with no black level: the
+// white balance and the sensor offset are kept, so a set rendered both ways
+// differs only in the pedestal.
+TEST(SimCapture, TheCameraPathWithoutTheFlatPedestalKeepsTheRestOfItsDraw) {
+  int offset = 0;
+  for (std::uint64_t seed = 1; seed <= 100; ++seed) {
+    CaptureVariation with = draw_capture_variation(seed), without = with;
+    draw_camera_path(seed * 7919, with);
+    draw_camera_path(seed * 7919, without, false);
+    EXPECT_EQ(without.black_level, 0.0);
+    EXPECT_EQ(without.white_balance, with.white_balance);
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(without.wb_gain[c], with.wb_gain[c]);
+    EXPECT_EQ(without.dark_offset, with.dark_offset);
+    offset += without.dark_offset > 0;
+  }
+  EXPECT_GT(offset, 40);  // about 60 of 100: the offset stays on
+  // A daylit frame then keeps its black: only the dim frame's gain lifts it.
+  CaptureVariation v;
+  draw_camera_path(11, v, false);
+  v.dark_offset = 0.02;
+  EXPECT_LT(pedestal_for_mean(v, 0.45), 0.021);
+}
+
 // The sensor offset is raised by the gain of a dim frame: on a dark frame it
 // leaves a pedestal that is a large share of the signal (the independent dark
 // clear frames: 6% of full scale, half their mean), on a daylit one a small

@@ -77,4 +77,9 @@ TEST(SimCli, PhotographsThroughTheWaterModelSplitByPhotograph) {
   out = run(aie + " simulate --out " + dir.string() + " --photos " + photos + " --quiet", &rc);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("--per-photo"), std::string::npos) << out;
+  // Leaving out the camera path's flat pedestal without the camera path is a usage error.
+  out = run(aie + " simulate --out " + dir.string() + " --photos " + photos + " --per-photo 1 --no-flat-pedestal --quiet",
+            &rc);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("--camera-path"), std::string::npos) << out;
 }

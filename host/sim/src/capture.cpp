@@ -66,7 +66,7 @@ CaptureVariation draw_capture_variation(std::uint64_t seed) {
   return v;
 }
 
-void draw_camera_path(std::uint64_t seed, CaptureVariation& v) {
+void draw_camera_path(std::uint64_t seed, CaptureVariation& v, bool flat_pedestal) {
   Rng r(seed);
   // Underwater frames are blue-green; a camera's grey-world white balance
   // makes them neutral or, with a warm lamp in view, red-dominant.
@@ -79,6 +79,7 @@ void draw_camera_path(std::uint64_t seed, CaptureVariation& v) {
   // (the camera's gain raises it with the signal): drawn last, so that the
   // draws above keep their values.
   v.dark_offset = r.uniform() < 0.6 ? r.uniform(0.004, 0.02) : 0.0;
+  if (!flat_pedestal) v.black_level = 0.0;
 }
 
 double pedestal_for_mean(const CaptureVariation& v, double mean) {

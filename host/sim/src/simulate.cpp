@@ -238,7 +238,8 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
     // cameras and water (docs/design/0004-classifier-training-data.md).
     if (o.wide_variation) {
       auto variation = draw_capture_variation(derive_seed(o.seed, 4000000 + static_cast<std::uint64_t>(i)));
-      if (o.camera_path) draw_camera_path(derive_seed(o.seed, 5000000 + static_cast<std::uint64_t>(i)), variation);
+      if (o.camera_path)
+        draw_camera_path(derive_seed(o.seed, 5000000 + static_cast<std::uint64_t>(i)), variation, o.flat_pedestal);
       renderer->render(T, vary_water(cond, variation), derive_seed(o.seed, 3000000 + static_cast<std::uint64_t>(i)),
                        frame);
       apply_capture(frame.image, variation);
@@ -262,7 +263,8 @@ void simulate_classifier_set(const SimulateOptions& o, int per_class, const Prog
        << " \"darkness_ranges\": {\"dark\": [0.38, 0.92], \"light\": [0.0, 0.12]},"
        << " \"turbidity_ranges\": {\"turbid\": [0.27, 0.9], \"turbid_when_dark\": [" << kDarkTurbidMin
        << ", 0.9], \"clear\": [0.0, " << (o.wide_variation ? 0.12 : 0.08) << "]}, \"wide_variation\": "
-       << (o.wide_variation ? "true" : "false") << ", \"camera_path\": " << (o.camera_path ? "true" : "false") << "},\n"
+       << (o.wide_variation ? "true" : "false") << ", \"camera_path\": " << (o.camera_path ? "true" : "false")
+       << ", \"flat_pedestal\": " << (o.camera_path && o.flat_pedestal ? "true" : "false") << "},\n"
        << "  \"label_thresholds\": {\"darkness\": " << kLowlightThreshold << ", \"turbidity\": "
        << kTurbidThreshold << "}\n}\n";
 }
@@ -307,7 +309,7 @@ void simulate_photo_set(const SimulateOptions& o, const std::vector<std::string>
       const double near_m = rng.uniform(0.5, 1.5), far_m = near_m + rng.uniform(0.2, 2.5);
       const std::uint64_t variation_seed = rng.next();
       auto variation = draw_capture_variation(variation_seed);
-      if (o.camera_path) draw_camera_path(derive_seed(variation_seed, 1), variation);
+      if (o.camera_path) draw_camera_path(derive_seed(variation_seed, 1), variation, o.flat_pedestal);
       const cv::Mat img = photo_in_water(photo, cond, variation, near_m, far_m, rng.next());
       char name[64];
       std::snprintf(name, sizeof(name), "%s/%s/p%04zu_%02d.png", is_val[p] ? "val" : "train", class_name(cls), p,

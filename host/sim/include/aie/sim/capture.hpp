@@ -56,8 +56,10 @@ CaptureVariation draw_capture_variation(std::uint64_t seed);
 // and on 60% a sensor black offset of 0.4-2% that the dim frame's gain
 // raises (dark_offset). Its own random stream, so the other factors stay as
 // draw_capture_variation drew them, and the earlier draws of this stream
-// come first, so that a frame without the offset is as it was.
-void draw_camera_path(std::uint64_t seed, CaptureVariation& variation);
+// come first, so that a frame without the offset is as it was. Without
+// flat_pedestal the flat pedestal is still drawn (the stream stays the same)
+// but not applied.
+void draw_camera_path(std::uint64_t seed, CaptureVariation& variation, bool flat_pedestal = true);
 
 // The condition's water parameters with the variation's light, lamp and
 // sensor applied.

@@ -29,6 +29,10 @@ struct SimulateOptions {
   // With wide_variation or a photo set: the camera's processing as well
   // (aie::sim::draw_camera_path: white balance, black pedestal).
   bool camera_path = false;
+  // With camera_path: the flat black pedestal (analogue setup level, flare)
+  // on half of the frames; off, a frame's lifted black is only the sensor
+  // offset that a dim frame's gain raises, so a daylit frame's is at most 2%.
+  bool flat_pedestal = true;
   // Sequences: the sensor noise's standard deviation times this (shot and
   // read noise alike). 1 is the presets' raw sensor at its gain; a camera
   // whose processing denoises before a video codec leaves far less (0.3

@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
-# usage: out_of_tree.sh BUILD_DIR SOURCE_DIR
+# usage: out_of_tree.sh BUILD_DIR SOURCE_DIR [SANITIZERS]
 set -euo pipefail
-build="$1"; src="$2"
+build="$1"; src="$2"; sanitize="${3:-}"
+# An install from a sanitizer build (AIE_SANITIZE) has an instrumented
+# libaie_proto, which an uninstrumented test program cannot load (ASan's
+# runtime must come first), so the examples are built with the same
+# -fsanitize= list; their plugins then run instrumented in the host too.
+flags=()
+if [ -n "$sanitize" ]; then
+  flags=("-DCMAKE_CXX_FLAGS=-fsanitize=$sanitize -fno-omit-frame-pointer"
+         "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=$sanitize"
+         "-DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=$sanitize")
+fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
 # Every example builds against the install alone and passes its own unit
 # tests (the SDK's harness, aie/sdk/testing.hpp); GoogleTest is required here.
 for ex in enhancer-template running-white-balance brightness-classifier; do
-  cmake -S "$src/examples/$ex" -B "$work/$ex" -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+  cmake -S "$src/examples/$ex" -B "$work/$ex" -DCMAKE_PREFIX_PATH="$work/prefix" "${flags[@]}" >/dev/null
   cmake --build "$work/$ex" >/dev/null
   ctest --test-dir "$work/$ex" --output-on-failure --no-tests=error
 done

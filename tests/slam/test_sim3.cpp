@@ -47,10 +47,11 @@ struct NoisyMatches {
   std::vector<bool> outlier;
 };
 
-NoisyMatches noisy_matches(const Sim3& S12, const CameraGeometry& cam, int n, double outlier_share, unsigned seed) {
+NoisyMatches noisy_matches(const Sim3& S12, const CameraGeometry& cam, int n, double outlier_share, unsigned seed,
+                           double depth_noise = 0.01) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1), depth(2, 6), coin(0, 1);
-  std::normal_distribution<double> px_noise(0, 1.0), rel_noise(0, 0.01);
+  std::normal_distribution<double> px_noise(0, 1.0), rel_noise(0, depth_noise);
   NoisyMatches out;
   while (static_cast<int>(out.matches.size()) < n) {
     const double z = depth(rng);
@@ -107,6 +108,48 @@ TEST(Sim3Ransac, RecoversAKnownSimilarityFromNoisyMatchesWithOutliers) {
     if (data.outlier[i]) {
       EXPECT_FALSE(inlier[i]) << i;
     }
+  }
+}
+
+// Points triangulated in dark or turbid water err by a few per cent of their
+// depth, so the hypothesis of RANSAC's best three points explains only part
+// of the matches that agree with the truth, and how much depends on the
+// seed: a true loop was found or missed by the seed alone. Polished in pixels
+// (LO-RANSAC), every seed must reach the loop detector's 20 inliers.
+TEST(Sim3Ransac, APolishedEstimateDoesNotDependOnTheSeed) {
+  const CameraGeometry cam(test::test_camera());
+  const Sim3 S = known_similarity();
+  int raw_short = 0, polished_short = 0, outliers_taken = 0, runs = 0;
+  for (unsigned data_seed : {101u, 102u}) {
+    const NoisyMatches data = noisy_matches(S, cam, 60, 0.4, data_seed, 0.03);
+    for (uint64_t seed = 1; seed <= 25; ++seed) {
+      Sim3RansacParams params;
+      params.seed = seed;
+      Sim3Estimate est = estimate_sim3_ransac(data.matches, cam, cam, params);
+      const int raw = est.inliers;
+      raw_short += raw < 20;
+      ASSERT_GE(raw, 6) << "data " << data_seed << " seed " << seed;
+      EXPECT_GE(polish_sim3(data.matches, est, cam, cam), raw);  // never loses a match
+      polished_short += est.inliers < 20;
+      for (size_t i = 0; i < data.matches.size(); ++i) outliers_taken += data.outlier[i] && est.inlier[i];
+      ++runs;
+    }
+  }
+  EXPECT_GT(raw_short, 0);  // the case this is about: RANSAC alone falls short for some seeds
+  EXPECT_EQ(polished_short, 0) << "of " << runs << " runs (RANSAC alone: " << raw_short << ")";
+  EXPECT_LE(outliers_taken, runs / 5);
+}
+
+// Polishing a hypothesis of random matches finds no structure in them.
+TEST(Sim3Ransac, PolishingRandomMatchesGivesNoLoop) {
+  const CameraGeometry cam(test::test_camera());
+  const NoisyMatches data = noisy_matches(known_similarity(), cam, 100, 1.0, 13);
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    Sim3RansacParams params;
+    params.seed = seed;
+    Sim3Estimate est = estimate_sim3_ransac(data.matches, cam, cam, params);
+    polish_sim3(data.matches, est, cam, cam);
+    EXPECT_LT(est.inliers, 20) << "seed " << seed;
   }
 }
 

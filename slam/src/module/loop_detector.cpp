@@ -21,6 +21,9 @@ constexpr double kSim3SearchRadiusPx = 7.5;
 constexpr double kLoopSearchRadiusPx = 10.0;
 // The candidate's best neighbours matched with it by bag of words (ORB-SLAM3's 5).
 constexpr int kWindowNeighbours = 5;
+// A RANSAC hypothesis is polished from twice its sample's size on: below it
+// is no hypothesis at all.
+constexpr int kMinInliersToPolish = 6;
 
 // The correspondences of matches12 (current keypoint -> loop point) as the
 // two cameras see them; `keypoint` gives each one's current keypoint.
@@ -204,11 +207,16 @@ std::optional<LoopDetector::Verified> LoopDetector::verify(KeyFrame& current, Ke
                 bow_matches, matches.size());
   if (static_cast<int>(matches.size()) < params_.min_bow_matches) return std::nullopt;
   Sim3RansacParams ransac;
-  ransac.min_inliers = params_.min_sim3_inliers;
+  ransac.min_inliers = params_.min_ransac_inliers;
   ransac.seed = seed;
-  const Sim3Estimate estimate = estimate_sim3_ransac(matches, *current.camera, *candidate.camera, ransac);
+  Sim3Estimate estimate = estimate_sim3_ransac(matches, *current.camera, *candidate.camera, ransac);
+  // Judged after a local optimisation: in dark or turbid water the minimal
+  // samples' best hypothesis explained 16 or 40 matches of one true loop
+  // depending on the seed, so the loop was found or missed by the seed.
+  if (estimate.inliers >= kMinInliersToPolish)
+    polish_sim3(matches, estimate, *current.camera, *candidate.camera, ransac.chi2);
   if (record) last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, estimate.inliers);
-  if (!estimate.ok) return std::nullopt;
+  if (estimate.inliers < params_.min_ransac_inliers) return std::nullopt;
   // Only the inliers go on; the similarity finds the matches the words missed.
   v.guided.assign(current.size(), nullptr);
   for (size_t k = 0; k < matches.size(); ++k)

@@ -4,6 +4,7 @@
 #include <ceres/rotation.h>
 
 #include <cmath>
+#include <utility>
 
 namespace aie::slam {
 
@@ -108,6 +109,26 @@ int refine_sim3(const std::vector<Sim3Match>& matches, std::vector<bool>& inlier
   }
   S12 = S;
   return kept;
+}
+
+int polish_sim3(const std::vector<Sim3Match>& matches, Sim3Estimate& estimate, const CameraGeometry& cam1,
+                const CameraGeometry& cam2, double chi2, int rounds) {
+  if (estimate.inliers < 3 || estimate.inlier.size() != matches.size()) return estimate.inliers;
+  for (int r = 0; r < rounds; ++r) {
+    Sim3 S = estimate.S12;
+    std::vector<bool> inlier = estimate.inlier;
+    if (refine_sim3(matches, inlier, S, cam1, cam2) < 3) break;
+    int count = 0;
+    for (size_t i = 0; i < matches.size(); ++i) {
+      inlier[i] = sim3_inlier(S, matches[i], cam1, cam2, chi2);
+      count += inlier[i];
+    }
+    if (count <= estimate.inliers) break;
+    estimate.S12 = S;
+    estimate.inlier = std::move(inlier);
+    estimate.inliers = count;
+  }
+  return estimate.inliers;
 }
 
 }  // namespace aie::slam

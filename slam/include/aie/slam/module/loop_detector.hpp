@@ -47,7 +47,12 @@ struct LoopDetectorParams {
   int keyframes_after_loop = 10;    // keyframes after a loop before the next
   int consistency = 3;              // consecutive keyframes a candidate group must be seen for
   int min_bow_matches = 20;         // worth a RANSAC
-  int min_sim3_inliers = 20;        // after RANSAC and after the refinement
+  // RANSAC's polished estimate needs min_ransac_inliers for the guided
+  // search through it, and the refined one after that search min_sim3_inliers:
+  // in dark or turbid water a true loop's RANSAC estimate explained 16-19
+  // matches and its refined one 36-40, so judging before the search missed it.
+  int min_ransac_inliers = 10;
+  int min_sim3_inliers = 20;        // after the guided search and the refinement
   int min_matches = 40;             // after the search around the loop keyframe
   // The correction must be what drift could explain: its camera shift at
   // most this share of the path from the loop keyframe (or of

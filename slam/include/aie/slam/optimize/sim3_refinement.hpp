@@ -17,6 +17,16 @@ namespace aie::slam {
 int refine_sim3(const std::vector<Sim3Match>& matches, std::vector<bool>& inlier, Sim3& S12,
                 const CameraGeometry& cam1, const CameraGeometry& cam2, double chi2 = 10.0);
 
+// Local optimisation of a RANSAC estimate (LO-RANSAC, in pixels): the
+// similarity from three noisy 3-D points explains only part of the matches
+// that agree with the truth, so it is refined on its inliers in both images,
+// then every match the refined one explains at `chi2` is taken and it is
+// refined again, while that gains matches (at most `rounds` times). Updates
+// `estimate` (S12, inlier, inliers; not ok) only where it gains; returns the
+// inliers.
+int polish_sim3(const std::vector<Sim3Match>& matches, Sim3Estimate& estimate, const CameraGeometry& cam1,
+                const CameraGeometry& cam2, double chi2 = 9.21, int rounds = 3);
+
 // Sim(3) as 7 parameters (angle-axis, translation, log scale) and back.
 void sim3_to_params(const Sim3& S, double* params);
 Sim3 params_to_sim3(const double* params);

@@ -698,6 +698,18 @@ TEST(SimClassifierSet, TheCameraPathWidensAWideSet) {
     changed += cv::norm(a, b, cv::NORM_L1) / a.total() > 1.0;
   }
   EXPECT_GE(changed, 2);
+  // Without the flat pedestal: the same poses and classes, and meta.json says so.
+  const fs::path flat_off = temp_dir("sim_classifier_camera_path_no_flat_pedestal");
+  o.flat_pedestal = false;
+  o.out_dir = flat_off.string();
+  simulate_classifier_set(o, 4);
+  std::ifstream meta_off((flat_off / "meta.json").string());
+  const auto m_off = nlohmann::json::parse(meta_off);
+  EXPECT_EQ(m_off.value("classifier_set", nlohmann::json::object()).value("flat_pedestal", nlohmann::json()), false)
+      << m_off;
+  EXPECT_EQ(m.value("classifier_set", nlohmann::json::object()).value("flat_pedestal", nlohmann::json()), true) << m;
+  EXPECT_EQ(data_lines(cam / "index.csv"), data_lines(flat_off / "index.csv"));
+  o.flat_pedestal = true;
   o.wide_variation = false;
   EXPECT_THROW(simulate_classifier_set(o, 1), std::invalid_argument);
 }

@@ -210,9 +210,8 @@ std::optional<LoopDetector::Verified> LoopDetector::verify(KeyFrame& current, Ke
   ransac.min_inliers = params_.min_ransac_inliers;
   ransac.seed = seed;
   Sim3Estimate estimate = estimate_sim3_ransac(matches, *current.camera, *candidate.camera, ransac);
-  // Judged after a local optimisation: in dark or turbid water the minimal
-  // samples' best hypothesis explained 16 or 40 matches of one true loop
-  // depending on the seed, so the loop was found or missed by the seed.
+  // Polished before it is judged: how many of a true loop's matches three
+  // noisy points explain depends on the seed, which must not decide a loop.
   if (estimate.inliers >= kMinInliersToPolish)
     polish_sim3(matches, estimate, *current.camera, *candidate.camera, ransac.chi2);
   if (record) last_.best_sim3_inliers = std::max(last_.best_sim3_inliers, estimate.inliers);

@@ -49,8 +49,8 @@ struct LoopDetectorParams {
   int min_bow_matches = 20;         // worth a RANSAC
   // RANSAC's polished estimate needs min_ransac_inliers for the guided
   // search through it, and the refined one after that search min_sim3_inliers:
-  // in dark or turbid water a true loop's RANSAC estimate explained 16-19
-  // matches and its refined one 36-40, so judging before the search missed it.
+  // from noisy points RANSAC finds only part of a true loop's matches, so the
+  // loop is judged once the search has found the rest.
   int min_ransac_inliers = 10;
   int min_sim3_inliers = 20;        // after the guided search and the refinement
   int min_matches = 40;             // after the search around the loop keyframe
